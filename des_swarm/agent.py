@@ -1,0 +1,222 @@
+"""An agent: a set of SimPy processes around one information map and one radio.
+
+Processes (all periodic ones wake at exact multiples of their period, in the
+phases of :mod:`des_swarm.clock`):
+
+* :meth:`Agent.sensing` (``sensing.period``): SENSE the disc of radius r_s
+  and the obstacle points into M_i (eq. 8, Sec. 4.2); then, in DECIDE, check
+  the recalculation criteria and choose a target (eqs. 14-16).
+* :meth:`Agent.controller` (``sim.control_period``): navigation: the
+  reference point that the tracking term u_gamma follows (the target, eq.
+  13; the temporary target of circumnavigation, eqs. 19-23). The force laws
+  act on the agent's own measurements of neighbours and obstacles, never on
+  radio reports (Sec. 3), so a dead radio cannot cause a collision.
+* :meth:`Agent.beacons` (``comm.beacon_period``): broadcast position and target.
+* :meth:`Agent.map_exchange` (``comm.map_period``): send each fresh neighbour
+  the part of M_i it is not known to have.
+* :meth:`Agent.receive`: take messages from the inbox as the channel
+  delivers them; beacons update the neighbour table, maps are joined into M_i.
+
+A map merge, end to end: ``sensing`` writes M_i; ``map_exchange`` encodes the
+cells newer than ``peer_view[j]`` (:mod:`des_swarm.messages`) and hands them to
+the radio (:mod:`des_swarm.radio`); the channel delivers them to j's inbox;
+j's ``receive`` joins them into M_j (:meth:`InformationMap.merge`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+import simpy
+
+from . import targeting
+from .clock import CONTROL, DECIDE, SEND, SENSE, at_phase, seconds, ticks, until_next
+from .infomap import InformationMap, join, newer
+from .messages import BEACON, MAP, decode_beacon, decode_map, encode_beacon, encode_map
+
+if TYPE_CHECKING:
+    from .simulation import Simulation
+
+
+@dataclass(frozen=True, slots=True)
+class TargetRecord:
+    """One row of targets.csv: an agent chose a new target."""
+
+    t: float
+    agent: int
+    reason: str
+    x: float
+    y: float
+
+
+class Agent:
+    """Agent ``i`` of the team, with its map ``M_i``, target ``p_i^t`` and radio."""
+
+    def __init__(self, sim: Simulation, i: int):
+        self.sim = sim
+        self.env: simpy.Environment = sim.env
+        self.i = i
+        cfg = sim.cfg
+        self.cfg = cfg
+        self.map = InformationMap(sim.world.grid)
+        self.inbox = simpy.Store(self.env)
+        self.radio = sim.channel.attach(i, self.inbox)
+        self.target: np.ndarray | None = None
+        self.target_since = 0
+        self.neighbours: dict[int, targeting.Report] = {}
+        self._heard: dict[int, int] = {}  # tick of the last message from each agent
+        self.peer_view: dict[int, np.ndarray] = {}  # what each peer is known to have
+        self._last_full: dict[int, int] = {}
+        self.targets: list[TargetRecord] = []
+        self.sensed_cells = 0  # cells this agent itself identified first (metrics)
+        for proc in (self.sensing, self.controller, self.beacons, self.map_exchange, self.receive):
+            self.env.process(proc())
+
+    # -- helpers ------------------------------------------------------------------------
+    @property
+    def p(self) -> np.ndarray:
+        """Own position (the agent localises itself, Sec. 3)."""
+        return self.sim.p[self.i]
+
+    @property
+    def v(self) -> np.ndarray:
+        """Own velocity."""
+        return self.sim.v[self.i]
+
+    def fresh_neighbours(self) -> dict[int, targeting.Report]:
+        """Neighbour reports no older than ``recalc.neighbour_timeout``."""
+        horizon = seconds(self.env.now) - self.cfg.recalc.neighbour_timeout
+        return {j: r for j, r in self.neighbours.items() if r.t >= horizon}
+
+    # -- sensing and targets (Sec. 4.2) ----------------------------------------------------
+    def sensing(self):
+        """SimPy process: sense (SENSE phase), then recalculate the target (DECIDE phase)."""
+        period = ticks(self.cfg.sensing.period)
+        r_s = self.cfg.sensing.r_s
+        sensors = self.sim.sensors
+        while True:
+            p = self.p.copy()
+            self.sensed_cells += self.map.sense_disc(p, r_s)
+            points, _, _, _ = sensors.obstacles(self.i, r_s, walls=False)
+            self.map.occupy(points)
+            yield at_phase(self.env, DECIDE)
+            self.decide()
+            yield until_next(self.env, period, SENSE)
+
+    def decide(self) -> None:
+        """Check the recalculation criteria and, if one fires, choose a new target."""
+        p = self.p
+        neighbours = self.fresh_neighbours()
+        if self.target is None:
+            self._choose(targeting.START, neighbours)
+            return
+        decision = targeting.check(
+            p, self.target, self.map.value_at(self.target), seconds(self.env.now - self.target_since),
+            neighbours, self.cfg.sensing.r_s, self.cfg.recalc,
+        )
+        if decision.reason is None:
+            return
+        if decision.swap_with is not None:
+            self._set_target(neighbours[decision.swap_with].target.copy(), decision.reason)
+            return
+        self._choose(decision.reason, neighbours, decision.exclude)
+
+    def _choose(self, reason: str, neighbours: dict, exclude: tuple = ()) -> None:
+        pos = np.array([r.p for r in neighbours.values()]).reshape(-1, 2)
+        previous = self.target if self.target is not None else self.p
+        new = targeting.select(
+            self.map.m, self.sim.world.grid, self.p, previous, pos, self.cfg.sensing.r_s,
+            self.cfg.targeting, np.array(exclude).reshape(-1, 2),
+            self.cfg.recalc.too_close_factor * self.cfg.sensing.r_s,
+        )
+        if new is None:  # map complete: hold position
+            new = self.p.copy()
+            reason = "done"
+        self._set_target(new, reason)
+
+    def _set_target(self, target: np.ndarray, reason: str) -> None:
+        self.target = target
+        self.target_since = self.env.now
+        self.targets.append(
+            TargetRecord(seconds(self.env.now), self.i, reason, float(target[0]), float(target[1]))
+        )
+
+    # -- navigation (Sec. 4.1; circumnavigation, Sec. 4.4, slots in here) ---------------------
+    def controller(self):
+        """SimPy process: set the reference point that u_gamma tracks (eq. 13).
+
+        The force laws themselves (eqs. 9-13) are evaluated for all agents at
+        once in the physics step (:meth:`Simulation.physics`), each row from
+        that agent's own measurements and this reference.
+        """
+        period = ticks(self.cfg.sim.control_period)
+        yield at_phase(self.env, CONTROL)
+        while True:
+            self.sim.ref[self.i] = self.target if self.target is not None else self.p
+            yield until_next(self.env, period, CONTROL)
+
+    # -- radio ----------------------------------------------------------------------------------
+    def beacons(self):
+        """SimPy process: broadcast position and target every beacon period."""
+        period = ticks(self.cfg.comm.beacon_period)
+        yield at_phase(self.env, SEND)
+        while True:
+            target = self.target if self.target is not None else self.p
+            self.radio.send(BEACON, encode_beacon(seconds(self.env.now), self.p, target))
+            yield until_next(self.env, period, SEND)
+
+    def map_exchange(self):
+        """SimPy process: send each neighbour heard recently what it is not known to have."""
+        comm = self.cfg.comm
+        period = ticks(comm.map_period)
+        refresh = ticks(comm.full_refresh_period) if comm.full_refresh_period > 0 else None
+        timeout = ticks(self.cfg.recalc.neighbour_timeout)
+        yield until_next(self.env, period, SEND)
+        while True:
+            now = self.env.now
+            for j in sorted(self._heard):
+                if now - self._heard[j] > timeout:
+                    continue
+                self.send_map(j, now, refresh)
+            yield until_next(self.env, period, SEND)
+
+    def send_map(self, j: int, now: int, refresh: int | None) -> None:
+        """Encode and queue the map message for peer ``j`` (delta or full, ``comm.map_policy``)."""
+        mine = self.map.m
+        view = self.peer_view.setdefault(j, np.zeros_like(mine))
+        full = self.cfg.comm.map_policy == "full" or (
+            refresh is not None and now - self._last_full.get(j, -refresh) >= refresh
+        )
+        if full:
+            region = mine
+            self._last_full[j] = now
+        else:
+            fresh = newer(mine, view)
+            if not fresh.any():
+                return
+            region = np.where(fresh, mine, 0).astype(np.int8)
+        rows = np.flatnonzero(region.any(axis=1))
+        if len(rows) == 0:
+            return
+        r0, r1 = int(rows[0]), int(rows[-1]) + 1
+        self.radio.send(MAP, encode_map(region[r0:r1], r0), dest=j)
+        view[r0:r1] = join(view[r0:r1], region[r0:r1])
+
+    def receive(self):
+        """SimPy process: handle each delivered message."""
+        while True:
+            msg = yield self.inbox.get()
+            self._heard[msg.sender] = self.env.now
+            if msg.kind == BEACON:
+                t, p, target = decode_beacon(msg.payload)
+                old = self.neighbours.get(msg.sender)
+                if old is None or old.t <= t:
+                    self.neighbours[msg.sender] = targeting.Report(t, p, target)
+            elif msg.kind == MAP:
+                rows, region = decode_map(msg.payload)
+                self.map.merge(region, rows)
+                # The sender has everything it sent: no need to send it back.
+                view = self.peer_view.setdefault(msg.sender, np.zeros_like(self.map.m))
+                view[rows] = join(view[rows], region)

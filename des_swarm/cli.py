@@ -1,0 +1,106 @@
+"""The ``des-swarm`` command line.
+
+Bad input (unknown key, wrong type, out-of-range value, malformed TOML,
+obstacle outside the area, no room for the agents) prints one line naming
+the key, the value and what is allowed, and exits with status 2, without a
+traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from .config import ConfigError, load, parse_overrides, reference
+
+EXIT_BAD_INPUT = 2
+
+SUMMARY_ROWS = (
+    ("seed", "{}"),
+    ("sim_time", "{:.2f} s"),
+    ("wall_time", "{:.2f} s"),
+    ("coverage", "{:.2%}"),
+    ("accessible_coverage", "{:.2%}"),
+    ("time_to_coverage_50", "{} s"),
+    ("time_to_coverage_90", "{} s"),
+    ("time_to_coverage_99", "{} s"),
+    ("time_to_coverage_100", "{} s"),
+    ("min_agent_distance", "{:.2f} m"),
+    ("min_obstacle_distance", "{:.2f} m"),
+    ("distance_travelled", "{:.1f} m"),
+    ("messages_sent", "{}"),
+    ("messages_delivered", "{}"),
+    ("messages_dropped", "{}"),
+    ("bytes_sent", "{}"),
+    ("agent_steps", "{}"),
+)
+
+
+def _parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(
+        prog="des-swarm",
+        description="Discrete-event simulation of sensor-based multi-agent exploration.",
+    )
+    sub = ap.add_subparsers(dest="command", required=True)
+    run = sub.add_parser("run", help="simulate one scenario (default: the paper's)")
+    run.add_argument("scenario", nargs="?", help="scenario TOML file (default: the paper's)")
+    run.add_argument("--seed", type=int, default=None, help="seed (default: sim.seed, 0)")
+    run.add_argument("--out", default="runs/latest", help="output directory (default: runs/latest)")
+    run.add_argument(
+        "--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+        help="override a config key in dotted form, e.g. --set radio.loss=0.5 (repeatable)",
+    )
+    run.add_argument("--quiet", action="store_true", help="no progress line")
+    run.add_argument("--no-figures", action="store_true", help="skip map.png")
+    sub.add_parser("keys", help="print every config key with its default and meaning")
+    return ap
+
+
+def _fmt(value, pattern: str) -> str:
+    if value is None:
+        return "never"
+    return pattern.format(value)
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    """``des-swarm run``."""
+    from .output import write_run
+    from .simulation import Simulation
+
+    cfg = load(args.scenario, parse_overrides(args.overrides))
+    sim = Simulation(cfg, seed=args.seed, progress=not args.quiet)
+    result = sim.run()
+    out = write_run(result, Path(args.out), figures=not args.no_figures)
+    width = max(len(k) for k, _ in SUMMARY_ROWS)
+    for key, pattern in SUMMARY_ROWS:
+        print(f"  {key:<{width}}  {_fmt(result.summary[key], pattern)}")
+    print(f"  results in {out}/")
+    return 0
+
+
+def cmd_keys(args: argparse.Namespace) -> int:
+    """``des-swarm keys``: the config reference as a Markdown table."""
+    print("| key | default | meaning |")
+    print("|---|---|---|")
+    for key, default, doc in reference():
+        print(f"| `{key}` | `{default}` | {doc} |")
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of the console script."""
+    args = _parser().parse_args(argv)
+    commands = {"run": cmd_run, "keys": cmd_keys}
+    try:
+        return commands[args.command](args)
+    except ConfigError as exc:
+        print(f"des-swarm: error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        print("des-swarm: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,449 @@
+"""Typed, frozen configuration: the paper's Table 1 as defaults.
+
+A scenario is a TOML file whose tables mirror the dataclasses below
+(``[world]``, ``[agents]``, ``[sim]``, ...). Unknown keys, wrong types and
+out-of-range values raise :class:`ConfigError` naming the key, the value and
+what is allowed. ``--set KEY=VALUE`` overrides take any key in dotted form.
+
+Every field carries a one-line doc (``metadata["doc"]``); ``des-swarm keys``
+prints them as the reference table that the README shows.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import tomllib
+import types
+import typing
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import tomli_w
+
+
+class ConfigError(ValueError):
+    """A configuration value was refused; the message names key, value and what is allowed."""
+
+
+def _f(default: Any, doc: str, check: Callable[[Any], bool] | None = None, allowed: str = ""):
+    """A config field with a doc line and an optional range check."""
+    return field(default=default, metadata={"doc": doc, "check": check, "allowed": allowed})
+
+
+_pos = (lambda x: x > 0, "a number > 0")
+_nonneg = (lambda x: x >= 0, "a number >= 0")
+_unit = (lambda x: 0 <= x <= 1, "a number in [0, 1]")
+_open_unit = (lambda x: 0 < x < 1, "a number in (0, 1)")
+
+
+@dataclass(frozen=True)
+class ObstacleSpec:
+    """One obstacle: ``kind = "circle"`` with center and radius, or ``"polygon"`` with vertices."""
+
+    kind: str
+    center: tuple[float, float] | None = None
+    radius: float | None = None
+    vertices: tuple[tuple[float, float], ...] | None = None
+
+
+PAPER_OBSTACLES = (
+    ObstacleSpec(kind="polygon", vertices=((-34.0, 6.0), (-10.0, 10.0), (-14.0, 32.0), (-36.0, 28.0))),
+    ObstacleSpec(kind="circle", center=(18.0, -16.0), radius=11.0),
+)
+"""The paper's Sec. 5 scene: one convex polygon and one circle. The paper gives no
+coordinates; these are sized so that an agent held at d_o = 6 with r_s = 10 cannot
+sense their insides (inradius > r_s - d_o), as in Fig. 6."""
+
+
+@dataclass(frozen=True)
+class WorldConfig:
+    """The exploration area (EA) and its obstacles (paper Sec. 5)."""
+
+    x_range: tuple[float, float] = _f((-50.0, 50.0), "EA extent in x (m)")
+    y_range: tuple[float, float] = _f((-50.0, 50.0), "EA extent in y (m)")
+    cell_size: float = _f(1.0, "side of a map cell (m)", *_pos)
+    walls: bool = _f(
+        True, "treat the EA boundary as known walls (false: the paper's unbounded agents)"
+    )
+    obstacles: tuple[ObstacleSpec, ...] = _f(
+        PAPER_OBSTACLES, "[[world.obstacles]] tables: circles and convex polygons"
+    )
+
+
+@dataclass(frozen=True)
+class AgentsConfig:
+    """The team (paper Sec. 5: n = 3, random start, zero velocity)."""
+
+    count: int = _f(3, "number of agents n", lambda x: x >= 1, "an integer >= 1")
+    start: tuple[tuple[float, float], ...] | None = _f(
+        None, "explicit start positions [[x, y], ...] (default: random in free space)"
+    )
+    start_clearance: float = _f(6.0, "min distance of a random start from obstacles (m)", *_nonneg)
+    start_separation: float = _f(12.0, "min distance between random starts (m)", *_nonneg)
+
+
+@dataclass(frozen=True)
+class SimConfig:
+    """Time keeping and stopping."""
+
+    seed: int = _f(0, "seed of the run (placement and radio streams are spawned from it)")
+    dt: float = _f(0.01, "physics step (s)", *_pos)
+    t_max: float = _f(120.0, "end of the run (s) if the map is not complete before", *_pos)
+    control_period: float = _f(0.01, "controller period (s); must be a multiple of dt", *_pos)
+    stop_at_full: bool = _f(True, "stop once every cell is identified or occupied")
+
+
+@dataclass(frozen=True)
+class SensingConfig:
+    """Range sensing and the information map (Sec. 4.2)."""
+
+    r_s: float = _f(10.0, "sensing range r_s (m), Table 1", *_pos)
+    period: float = _f(0.05, "sensing-loop period (s): map update, recognition, criteria", *_pos)
+    neighbour_range: float = _f(
+        12.0,
+        "range at which an agent measures neighbours for collision avoidance (m); "
+        "default d_a so that the whole repulsive field of eq. 11 is seen",
+        *_nonneg,
+    )
+
+
+@dataclass(frozen=True)
+class ControlConfig:
+    """Potential-field control, eqs. 9-13 and Table 1."""
+
+    d_a: float = _f(12.0, "safe inter-agent distance d_a (m)", *_pos)
+    d_o: float = _f(6.0, "safe obstacle distance d_o (m)", *_pos)
+    h_alpha: float = _f(0.2, "bump parameter h_alpha of eq. 11", *_open_unit)
+    h_beta: float = _f(0.9, "bump parameter h_beta of eqs. 10, 12", *_open_unit)
+    epsilon: float = _f(0.08, "sigma-norm parameter epsilon (eq. 3)", *_open_unit)
+    adjacency_range: float = _f(
+        12.0, "r of eq. 5 (m): range of the velocity-consensus weight a_ij; default d_a", *_pos
+    )
+    c1_alpha: float = _f(60.0, "c_1^alpha", *_pos)
+    c1_beta: float = _f(60.0, "c_1^beta", *_pos)
+    c1_gamma: float = _f(30.0, "c_1^gamma", *_pos)
+    c2_alpha: float | None = _f(None, "c_2^alpha (default 2 sqrt(c_1^alpha))")
+    c2_beta: float | None = _f(None, "c_2^beta (default 2 sqrt(c_1^beta))")
+    c2_gamma: float | None = _f(None, "c_2^gamma (default 2 sqrt(c_1^gamma))")
+    u_max: float = _f(8.0, "bound on |u_gamma| (m/s^2), Sec. 5", *_pos)
+
+
+@dataclass(frozen=True)
+class TargetingConfig:
+    """Anti-flocking target selection, eqs. 14-16."""
+
+    kappa1: float = _f(0.04, "kappa_1 of eq. 15", *_nonneg)
+    kappa2: float = _f(0.01, "kappa_2 of eq. 15", *_nonneg)
+    rho_gamma: float = _f(0.2, "rho_gamma of eq. 14", *_unit)
+
+
+@dataclass(frozen=True)
+class RecalcConfig:
+    """When an agent abandons its target (Ganganath et al. 2016, see NOTES.md)."""
+
+    in_range: bool = _f(True, "recalculate when the target is within in_range_factor * r_s")
+    in_range_factor: float = _f(1.0, "multiple of r_s for in_range", *_nonneg)
+    known: bool = _f(True, "recalculate when the target cell became known (sensed or merged)")
+    too_close: bool = _f(True, "recalculate when a neighbour's target is too close to ours")
+    too_close_factor: float = _f(1.0, "multiple of r_s for too_close (also the excluded disc)", *_nonneg)
+    crossed: bool = _f(True, "swap targets with a neighbour when each is closer to the other's")
+    period: float = _f(0.0, "periodic fallback (s): recalculate at least this often; 0 = off", *_nonneg)
+    neighbour_timeout: float = _f(
+        1.0, "a neighbour report older than this (s) is ignored by targeting", *_pos
+    )
+
+
+@dataclass(frozen=True)
+class RecognitionConfig:
+    """Obstacle recognition and circumnavigation, Sec. 4.3-4.4 (next issue)."""
+
+    enabled: bool = _f(False, "recognise obstacles and circumnavigate them (Sec. 4.3-4.4)")
+
+
+@dataclass(frozen=True)
+class RadioConfig:
+    """The radio every agent carries; the paper's ideal exchange within r_c is the default."""
+
+    range: float = _f(40.0, "communication range r_c (m); 0 = no communication", *_nonneg)
+    bandwidth: float = _f(math.inf, "bit rate (bit/s); inf = instantaneous", *_pos)
+    latency: float = _f(0.0, "propagation and processing delay per message (s)", *_nonneg)
+    loss: float = _f(0.0, "probability that a receiver loses a message", *_unit)
+    queue_capacity: int = _f(
+        64, "messages waiting at a transmitter; more are dropped ('queue')", lambda x: x >= 1,
+        "an integer >= 1",
+    )
+    header_bytes: int = _f(16, "link-layer header added to every message (bytes)", *_nonneg)
+
+
+@dataclass(frozen=True)
+class CommConfig:
+    """What travels over the radio and how often."""
+
+    beacon_period: float = _f(0.1, "period of position/target beacons (s)", *_pos)
+    map_period: float = _f(0.2, "period of map-merge messages to each neighbour (s)", *_pos)
+    map_policy: str = _f(
+        "delta", "'delta': cells new to that peer; 'full': the whole map",
+        lambda x: x in ("delta", "full"), "'delta' or 'full'",
+    )
+    full_refresh_period: float = _f(
+        5.0, "with 'delta', resend the whole map to each peer this often (s); 0 = never",
+        *_nonneg,
+    )
+
+
+@dataclass(frozen=True)
+class MetricsConfig:
+    """What is recorded."""
+
+    period: float = _f(0.1, "time-series sampling period (s); resolution of time_to_coverage", *_pos)
+    log_messages: bool = _f(True, "record every message in messages.csv")
+
+
+@dataclass(frozen=True)
+class Config:
+    """A whole scenario."""
+
+    world: WorldConfig = field(default_factory=WorldConfig)
+    agents: AgentsConfig = field(default_factory=AgentsConfig)
+    sim: SimConfig = field(default_factory=SimConfig)
+    sensing: SensingConfig = field(default_factory=SensingConfig)
+    control: ControlConfig = field(default_factory=ControlConfig)
+    targeting: TargetingConfig = field(default_factory=TargetingConfig)
+    recalc: RecalcConfig = field(default_factory=RecalcConfig)
+    recognition: RecognitionConfig = field(default_factory=RecognitionConfig)
+    radio: RadioConfig = field(default_factory=RadioConfig)
+    comm: CommConfig = field(default_factory=CommConfig)
+    metrics: MetricsConfig = field(default_factory=MetricsConfig)
+
+    def __post_init__(self) -> None:
+        _check_cross_fields(self)
+
+    # -- conversions -----------------------------------------------------------------
+    def to_dict(self) -> dict[str, Any]:
+        """Plain nested dict (tuples as lists, ``None`` omitted): what config.toml holds."""
+        return _plain(dataclasses.asdict(self))
+
+    def to_toml(self) -> str:
+        """The fully resolved scenario as TOML, re-runnable as it is."""
+        return tomli_w.dumps(self.to_dict())
+
+    def replace(self, overrides: Mapping[str, Any]) -> Config:
+        """A copy with dotted-key overrides applied, e.g. ``{"radio.loss": 0.5}``."""
+        data = self.to_dict()
+        for key, value in overrides.items():
+            _set_dotted(data, key, value)
+        return from_dict(data)
+
+
+def _plain(x: Any) -> Any:
+    if isinstance(x, dict):
+        return {k: _plain(v) for k, v in x.items() if v is not None}
+    if isinstance(x, list | tuple):
+        return [_plain(v) for v in x]
+    return x
+
+
+def _set_dotted(data: dict[str, Any], key: str, value: Any) -> None:
+    parts = key.split(".")
+    node = data
+    for part in parts[:-1]:
+        if part not in node or not isinstance(node[part], dict):
+            if part not in _SECTIONS:
+                raise ConfigError(
+                    f"unknown key '{key}': '{part}' is not a section; allowed: {', '.join(_SECTIONS)}"
+                )
+            node[part] = {}
+        node = node[part]
+    node[parts[-1]] = value
+
+
+_SECTIONS = {f.name: f.type for f in dataclasses.fields(Config)}
+
+
+# -- loading and validation ---------------------------------------------------------
+
+
+def from_dict(data: Mapping[str, Any]) -> Config:
+    """Build a validated :class:`Config` from nested plain data."""
+    return _build(Config, data, "")
+
+
+def _build(cls: type, data: Any, path: str) -> Any:
+    if not isinstance(data, Mapping):
+        raise ConfigError(f"'{path or 'scenario'}' must be a table, got {data!r}")
+    hints = typing.get_type_hints(cls)
+    fields = {f.name: f for f in dataclasses.fields(cls)}
+    unknown = [k for k in data if k not in fields]
+    if unknown:
+        key = f"{path}.{unknown[0]}" if path else unknown[0]
+        raise ConfigError(f"unknown key '{key}'; allowed here: {', '.join(fields)}")
+    kwargs = {}
+    for name, value in data.items():
+        key = f"{path}.{name}" if path else name
+        kwargs[name] = _coerce(hints[name], value, key)
+        meta = fields[name].metadata
+        check = meta.get("check")
+        if check is not None and kwargs[name] is not None and not check(kwargs[name]):
+            raise ConfigError(f"{key} = {value!r} is out of range; allowed: {meta['allowed']}")
+    try:
+        return cls(**kwargs)
+    except ConfigError:
+        raise
+    except (TypeError, ValueError) as exc:  # pragma: no cover - defensive
+        raise ConfigError(f"'{path}': {exc}") from exc
+
+
+def _coerce(tp: Any, value: Any, key: str) -> Any:
+    origin = typing.get_origin(tp)
+    args = typing.get_args(tp)
+    if origin in (types.UnionType, typing.Union):
+        if value is None:
+            return None
+        inner = [a for a in args if a is not type(None)]
+        return _coerce(inner[0], value, key)
+    if tp is bool:
+        if not isinstance(value, bool):
+            raise ConfigError(f"{key} = {value!r} has the wrong type; allowed: true or false")
+        return value
+    if tp is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ConfigError(f"{key} = {value!r} has the wrong type; allowed: an integer")
+        return value
+    if tp is float:
+        if isinstance(value, str) and value.lower() in ("inf", "infinity"):
+            return math.inf
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise ConfigError(f"{key} = {value!r} has the wrong type; allowed: a number")
+        if math.isnan(value):
+            raise ConfigError(f"{key} = nan is not allowed; allowed: a number")
+        return float(value)
+    if tp is str:
+        if not isinstance(value, str):
+            raise ConfigError(f"{key} = {value!r} has the wrong type; allowed: a string")
+        return value
+    if origin is tuple:
+        if not isinstance(value, list | tuple):
+            raise ConfigError(f"{key} = {value!r} has the wrong type; allowed: a list")
+        if len(args) == 2 and args[1] is Ellipsis:
+            return tuple(_coerce(args[0], v, f"{key}[{i}]") for i, v in enumerate(value))
+        if len(value) != len(args):
+            raise ConfigError(f"{key} = {value!r} must have {len(args)} elements")
+        return tuple(_coerce(a, v, f"{key}[{i}]") for i, (a, v) in enumerate(zip(args, value)))
+    if dataclasses.is_dataclass(tp):
+        return _build(tp, value, key)
+    raise ConfigError(f"{key}: unsupported type {tp}")  # pragma: no cover
+
+
+def _check_cross_fields(cfg: Config) -> None:
+    w = cfg.world
+    for name, (lo, hi) in (("world.x_range", w.x_range), ("world.y_range", w.y_range)):
+        if not lo < hi:
+            raise ConfigError(f"{name} = [{lo}, {hi}] is empty; allowed: [low, high] with low < high")
+    for i, ob in enumerate(w.obstacles):
+        _check_obstacle(ob, f"world.obstacles[{i}]", w)
+    steps = cfg.sim.control_period / cfg.sim.dt
+    if abs(steps - round(steps)) > 1e-9 or round(steps) < 1:
+        raise ConfigError(
+            f"sim.control_period = {cfg.sim.control_period} is not a multiple of sim.dt = "
+            f"{cfg.sim.dt}; allowed: k * dt with k >= 1"
+        )
+    if cfg.agents.start is not None and len(cfg.agents.start) != cfg.agents.count:
+        raise ConfigError(
+            f"agents.start has {len(cfg.agents.start)} positions but agents.count = "
+            f"{cfg.agents.count}; allowed: one [x, y] per agent"
+        )
+
+
+def _check_obstacle(ob: ObstacleSpec, key: str, w: WorldConfig) -> None:
+    (x0, x1), (y0, y1) = w.x_range, w.y_range
+    if ob.kind == "circle":
+        if ob.center is None or ob.radius is None or ob.vertices is not None:
+            raise ConfigError(f"{key}: a circle needs 'center' and 'radius' (and no 'vertices')")
+        if not ob.radius > 0:
+            raise ConfigError(f"{key}.radius = {ob.radius} is out of range; allowed: a number > 0")
+        pts = [(ob.center[0] - ob.radius, ob.center[1] - ob.radius),
+               (ob.center[0] + ob.radius, ob.center[1] + ob.radius)]
+    elif ob.kind == "polygon":
+        if ob.vertices is None or ob.center is not None or ob.radius is not None:
+            raise ConfigError(f"{key}: a polygon needs 'vertices' (and no 'center' or 'radius')")
+        if len(ob.vertices) < 3:
+            raise ConfigError(f"{key}.vertices has {len(ob.vertices)} points; allowed: >= 3")
+        if not _is_convex(ob.vertices):
+            raise ConfigError(
+                f"{key}.vertices = {[list(v) for v in ob.vertices]} is not a convex polygon; "
+                "allowed: vertices of a convex polygon in order (either direction)"
+            )
+        pts = list(ob.vertices)
+    else:
+        raise ConfigError(f"{key}.kind = {ob.kind!r} is not known; allowed: 'circle' or 'polygon'")
+    for x, y in pts:
+        if not (x0 <= x <= x1 and y0 <= y <= y1):
+            raise ConfigError(
+                f"{key} reaches ({x:g}, {y:g}), outside the area "
+                f"[{x0:g}, {x1:g}] x [{y0:g}, {y1:g}]; allowed: obstacles inside world.x_range, "
+                "world.y_range"
+            )
+
+
+def _is_convex(vertices: tuple[tuple[float, float], ...]) -> bool:
+    n = len(vertices)
+    signs = set()
+    for i in range(n):
+        (ax, ay), (bx, by), (cx, cy) = vertices[i], vertices[(i + 1) % n], vertices[(i + 2) % n]
+        cross = (bx - ax) * (cy - by) - (by - ay) * (cx - bx)
+        if abs(cross) < 1e-12:
+            return False
+        signs.add(cross > 0)
+    return len(signs) == 1
+
+
+def parse_value(text: str) -> Any:
+    """Parse a ``--set`` value as TOML (``40``, ``inf``, ``true``, ``[1, 2]``); else a string."""
+    try:
+        return tomllib.loads(f"v = {text}")["v"]
+    except tomllib.TOMLDecodeError:
+        return text
+
+
+def parse_overrides(items: list[str]) -> dict[str, Any]:
+    """Turn ``["radio.loss=0.5", ...]`` into ``{"radio.loss": 0.5, ...}``."""
+    out: dict[str, Any] = {}
+    for item in items:
+        key, sep, text = item.partition("=")
+        if not sep or not key.strip():
+            raise ConfigError(f"--set {item!r} is malformed; allowed: KEY=VALUE, e.g. radio.loss=0.5")
+        out[key.strip()] = parse_value(text.strip())
+    return out
+
+
+def load(path: str | Path | None = None, overrides: Mapping[str, Any] | None = None) -> Config:
+    """Load a scenario TOML file (default: the paper's) and apply dotted overrides."""
+    if path is None:
+        text = resources.files("des_swarm").joinpath("scenarios/paper.toml").read_text()
+        source = "the built-in paper scenario"
+    else:
+        p = Path(path)
+        if not p.is_file():
+            raise ConfigError(f"scenario file '{p}' does not exist")
+        text, source = p.read_text(), str(p)
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"{source} is not valid TOML: {exc}") from None
+    cfg = from_dict(data)
+    return cfg.replace(overrides) if overrides else cfg
+
+
+def reference() -> list[tuple[str, str, str]]:
+    """(dotted key, default, doc) for every key, in order: the README's config table."""
+    rows = []
+    for section in dataclasses.fields(Config):
+        for f in dataclasses.fields(section.type if isinstance(section.type, type) else
+                                    typing.get_type_hints(Config)[section.name]):
+            default = f.default if f.default is not dataclasses.MISSING else "see paper.toml"
+            rows.append((f"{section.name}.{f.name}", repr(default), f.metadata.get("doc", "")))
+    return rows

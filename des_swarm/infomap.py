@@ -1,0 +1,94 @@
+"""Information maps M_i and their lattice merge (paper Sec. 4.2).
+
+A cell holds ``m_i(x_{mu,nu})``: 0 unidentified, 1 identified, -1 occupied.
+Knowledge only grows, along the order unidentified < identified < occupied,
+so merging two maps is the lattice **join** (the cell-wise maximum in that
+order). The join is commutative, associative and idempotent: the merged map
+does not depend on the order, repetition or delay of map messages.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .world import Grid
+
+UNIDENTIFIED = 0
+IDENTIFIED = 1
+OCCUPIED = -1
+
+
+def rank(m: np.ndarray) -> np.ndarray:
+    """Position of each value in the lattice order: 0 unidentified, 1 identified, 2 occupied."""
+    return np.remainder(m, 3)
+
+
+def join(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Cell-wise lattice join of two maps (or map regions)."""
+    return np.where(rank(a) >= rank(b), a, b).astype(np.int8, copy=False)
+
+
+def join_all(maps: list[np.ndarray]) -> np.ndarray:
+    """Join of several maps: the team's collective map."""
+    r = rank(maps[0]).astype(np.int8)
+    for m in maps[1:]:
+        np.maximum(r, rank(m), out=r)
+    return np.where(r == 2, OCCUPIED, r).astype(np.int8)
+
+
+def newer(mine: np.ndarray, theirs: np.ndarray) -> np.ndarray:
+    """Cells where ``mine`` knows strictly more than ``theirs`` (bool mask)."""
+    return rank(mine) > rank(theirs)
+
+
+class InformationMap:
+    """One agent's map M_i, with the two ways it learns: sensing and merging."""
+
+    def __init__(self, grid: Grid):
+        self.grid = grid
+        self.m = np.zeros(grid.shape, dtype=np.int8)
+
+    def sense_disc(self, p: np.ndarray, r_s: float) -> int:
+        """Cells with ``||x_{mu,nu} - p_i|| <= r_s`` become identified (Sec. 4.2, Fig. 2).
+
+        Only the window around ``p`` is touched. Returns the number of cells that
+        were unidentified before.
+        """
+        rows, cols, disc = self.grid.window(p, r_s)
+        win = self.m[rows, cols]
+        fresh = disc & (win == UNIDENTIFIED)
+        win[fresh] = IDENTIFIED
+        return int(fresh.sum())
+
+    def occupy(self, points: np.ndarray) -> int:
+        """Cells holding sensed obstacle points become occupied (Sec. 4.2). Returns the count new."""
+        if len(points) == 0:
+            return 0
+        r, c = self.grid.cell_of(points)
+        fresh = int(np.count_nonzero(self.m[r, c] != OCCUPIED))
+        self.m[r, c] = OCCUPIED
+        return fresh
+
+    def occupy_mask(self, mask: np.ndarray) -> int:
+        """Mark a whole mask occupied (a recognised obstacle's inside). Returns the count new."""
+        fresh = int(np.count_nonzero(mask & (self.m != OCCUPIED)))
+        self.m[mask] = OCCUPIED
+        return fresh
+
+    def merge(self, region: np.ndarray, rows: slice = slice(None)) -> int:
+        """Join a received map region into M_i. Returns the number of cells that changed."""
+        mine = self.m[rows]
+        changed = newer(region, mine)
+        n = int(np.count_nonzero(changed))
+        if n:
+            mine[changed] = region[changed]
+        return n
+
+    def value_at(self, point: np.ndarray) -> int:
+        """``m_i`` of the cell holding ``point``."""
+        r, c = self.grid.cell_of(point)
+        return int(self.m[r[0], c[0]])
+
+    def known_fraction(self) -> float:
+        """Fraction of cells identified or occupied."""
+        return float(np.count_nonzero(self.m)) / self.m.size

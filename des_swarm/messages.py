@@ -1,0 +1,83 @@
+"""What travels over the radio, and its byte encoding.
+
+Two kinds of message, both encoded to real bytes so that their size (and so
+their air time on a finite-bandwidth radio) is what an implementation on a
+robot would send:
+
+* ``beacon``: the sender's position and current target, used by the
+  teammates' target selection (eq. 16) and recalculation criteria;
+* ``map``: a region of rows of the sender's information map, holding only
+  the cells the receiver is not known to have (a delta) or all known cells.
+  Two bit-planes (identified, occupied), ``numpy.packbits`` and zlib.
+
+Extension point: a new kind needs an ``encode_*``/``decode_*`` pair here and
+a branch in :meth:`des_swarm.agent.Agent.receive`.
+"""
+
+from __future__ import annotations
+
+import struct
+import zlib
+from dataclasses import dataclass
+
+import numpy as np
+
+from .infomap import IDENTIFIED, OCCUPIED
+
+BEACON = "beacon"
+MAP = "map"
+
+_BEACON = struct.Struct("<dffff")  # time (s), p_x, p_y, target_x, target_y
+_MAP_HEADER = struct.Struct("<HHH")  # first row, number of rows, number of columns
+
+
+@dataclass(frozen=True, slots=True)
+class Message:
+    """One transmission.
+
+    Attributes:
+        kind: ``BEACON`` or ``MAP``.
+        sender: Agent id of the sender.
+        seq: Sender's running message number.
+        payload: The encoded content.
+        size: Bytes on the air: link header plus payload.
+        t_sent: Tick at which the sender handed it to its radio.
+        dest: Receiver's id, or ``None`` for a broadcast.
+    """
+
+    kind: str
+    sender: int
+    seq: int
+    payload: bytes
+    size: int
+    t_sent: int
+    dest: int | None = None
+
+
+def encode_beacon(t: float, p: np.ndarray, target: np.ndarray) -> bytes:
+    """Beacon payload: the time it was measured, position and target (24 bytes)."""
+    return _BEACON.pack(t, p[0], p[1], target[0], target[1])
+
+
+def decode_beacon(payload: bytes) -> tuple[float, np.ndarray, np.ndarray]:
+    """Inverse of :func:`encode_beacon`."""
+    t, px, py, tx, ty = _BEACON.unpack(payload)
+    return t, np.array([px, py]), np.array([tx, ty])
+
+
+def encode_map(region: np.ndarray, first_row: int) -> bytes:
+    """Map payload for ``region`` (rows of an int8 map; 0 means "nothing to tell")."""
+    planes = np.packbits(np.stack([region == IDENTIFIED, region == OCCUPIED]))
+    rows, cols = region.shape
+    return _MAP_HEADER.pack(first_row, rows, cols) + zlib.compress(planes.tobytes(), 6)
+
+
+def decode_map(payload: bytes) -> tuple[slice, np.ndarray]:
+    """Inverse of :func:`encode_map`: (row slice, int8 region)."""
+    r0, rows, cols = _MAP_HEADER.unpack_from(payload)
+    bits = np.frombuffer(zlib.decompress(payload[_MAP_HEADER.size :]), dtype=np.uint8)
+    planes = np.unpackbits(bits, count=2 * rows * cols).reshape(2, rows, cols).astype(bool)
+    region = np.zeros((rows, cols), dtype=np.int8)
+    region[planes[0]] = IDENTIFIED
+    region[planes[1]] = OCCUPIED
+    return slice(r0, r0 + rows), region

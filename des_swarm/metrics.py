@@ -1,0 +1,96 @@
+"""What a run measures: the team's coverage over time, safety margins, traffic.
+
+The recorder is a SimPy process in the RECORD phase, after physics, so each
+sample sees the state at the end of its instant. It emits plain records
+(dicts); pandas lives at the edge (:mod:`des_swarm.output`).
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from .clock import RECORD, at_phase, seconds, ticks, until_next
+from .infomap import join_all
+
+if TYPE_CHECKING:
+    from .simulation import Simulation
+
+COVERAGE_LEVELS = (50, 90, 95, 99, 100)
+
+
+class Recorder:
+    """Samples the run every ``metrics.period`` and keeps the safety extremes every step."""
+
+    def __init__(self, sim: Simulation):
+        self.sim = sim
+        self.rows: list[dict[str, Any]] = []
+        self.track_t: list[float] = []
+        self.track_p: list[np.ndarray] = []
+        self.team = np.zeros(sim.world.grid.shape, dtype=np.int8)
+        free = sim.world.truth == 1
+        self._free = free
+        self._n_free = int(free.sum())
+        self.min_agent_distance = np.inf
+        self.min_obstacle_distance = np.inf
+        self.max_outside = 0.0  # farthest any agent got outside the area (m)
+        self.distance = np.zeros(sim.n)
+        self.full_at: float | None = None
+        sim.env.process(self.sample())
+
+    def coverage(self) -> tuple[float, float]:
+        """(coverage, accessible coverage) of the team's joined map."""
+        known = self.team != 0
+        return float(known.mean()), float((known & self._free).sum()) / max(self._n_free, 1)
+
+    def sample(self):
+        """SimPy process: one time-series row per period."""
+        sim = self.sim
+        period = ticks(sim.cfg.metrics.period)
+        yield at_phase(sim.env, RECORD)
+        while True:
+            self.team = join_all([a.map.m for a in sim.agents])
+            cov, acc = self.coverage()
+            t = seconds(sim.env.now)
+            ch = sim.channel
+            row = {
+                "t": t,
+                "coverage": cov,
+                "accessible_coverage": acc,
+                "occupied_cells": int(np.count_nonzero(self.team == -1)),
+                "messages_sent": ch.sent,
+                "messages_delivered": ch.delivered,
+                "messages_dropped": ch.dropped,
+                "bytes_sent": ch.bytes_sent,
+                "min_agent_distance": self.min_agent_distance,
+                "min_obstacle_distance": self.min_obstacle_distance,
+            }
+            for a in sim.agents:
+                row[f"coverage_{a.i}"] = a.map.known_fraction()
+            self.rows.append(row)
+            self.track_t.append(t)
+            self.track_p.append(sim.p.copy())
+            if cov >= 1.0 and self.full_at is None:
+                self.full_at = t
+                if sim.cfg.sim.stop_at_full:
+                    sim.stop.succeed()
+            yield until_next(sim.env, period, RECORD)
+
+    def after_step(self, step: np.ndarray) -> None:
+        """Update the safety extremes after a physics step (called every dt)."""
+        sim = self.sim
+        s = sim.sensors
+        self.min_agent_distance = min(self.min_agent_distance, s.min_agent_distance())
+        self.min_obstacle_distance = min(self.min_obstacle_distance, s.min_obstacle_distance())
+        b = sim.world.bounds
+        out = float(np.maximum(b[0] - sim.p, sim.p - b[1]).max())
+        self.max_outside = max(self.max_outside, out)
+        self.distance += np.hypot(step[:, 0], step[:, 1])
+
+    def time_to(self, level: int) -> float | None:
+        """First sampled time at which coverage reached ``level`` percent, or ``None``."""
+        for row in self.rows:
+            if row["coverage"] >= level / 100 - (1e-12 if level < 100 else 0.0):
+                return row["t"]
+        return None

@@ -1,0 +1,108 @@
+"""Results on disk and as pandas DataFrames (the edge where pandas lives).
+
+Every file is written atomically (to a temporary file in the same directory,
+then ``os.replace``), so an interrupted run never leaves a half-written file,
+and ``summary.json`` is written last: its presence marks a finished run.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import io
+import json
+import os
+import tempfile
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from .radio import MessageRecord
+from .simulation import Result
+
+
+def atomic_write(path: Path, write: Callable[[io.IOBase], None], binary: bool = False) -> None:
+    """Write ``path`` through ``write(file)`` atomically."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb" if binary else "w", **({} if binary else {"newline": ""})) as f:
+            write(f)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def timeseries_frame(result: Result) -> pd.DataFrame:
+    """Coverage and the other metrics over time, one row per sample."""
+    return pd.DataFrame.from_records(result.timeseries)
+
+
+def messages_frame(result: Result) -> pd.DataFrame:
+    """One row per (message, receiver): delivered or dropped, with reason, size and latency."""
+    fields = [f.name for f in dataclasses.fields(MessageRecord)]
+    return pd.DataFrame.from_records([dataclasses.astuple(r) for r in result.messages], columns=fields)
+
+
+def targets_frame(result: Result) -> pd.DataFrame:
+    """One row per target choice: time, agent, the criterion that fired, the new target."""
+    return pd.DataFrame.from_records(
+        [dataclasses.astuple(r) for r in result.targets], columns=["t", "agent", "reason", "x", "y"]
+    )
+
+
+def tracks_frame(result: Result) -> pd.DataFrame:
+    """Agent positions at every sample: columns t, agent, x, y."""
+    t, p = result.track_t, result.track_p
+    n = p.shape[1] if p.ndim == 3 else 0
+    return pd.DataFrame(
+        {
+            "t": np.repeat(t, n),
+            "agent": np.tile(np.arange(n), len(t)),
+            "x": p[..., 0].ravel(),
+            "y": p[..., 1].ravel(),
+        }
+    )
+
+
+def summary_frame(result: Result) -> pd.DataFrame:
+    """The summary as a one-row DataFrame."""
+    return pd.DataFrame([result.summary])
+
+
+def _csv(frame: pd.DataFrame) -> Callable[[io.IOBase], None]:
+    return lambda f: frame.to_csv(f, index=False)
+
+
+def write_run(result: Result, out: str | Path, figures: bool = True) -> Path:
+    """Write a run's output directory (see the README for the files)."""
+    out = Path(out)
+    cfg_text = result.config.to_toml()
+    atomic_write(out / "config.toml", lambda f: f.write(cfg_text))
+    atomic_write(out / "timeseries.csv", _csv(timeseries_frame(result)))
+    atomic_write(out / "messages.csv", _csv(messages_frame(result)))
+    atomic_write(out / "targets.csv", _csv(targets_frame(result)))
+    atomic_write(out / "tracks.csv", _csv(tracks_frame(result)))
+    atomic_write(out / "maps.npz", lambda f: np.savez_compressed(f, **result.maps), binary=True)
+    if figures:
+        from .plotting import plot_map
+
+        atomic_write(out / "map.png", lambda f: plot_map(result, f), binary=True)
+    summary = _jsonable(result.summary)
+    atomic_write(out / "summary.json", lambda f: json.dump(summary, f, indent=2))
+    return out
+
+
+def _jsonable(d: dict[str, Any]) -> dict[str, Any]:
+    out = {}
+    for k, v in d.items():
+        if isinstance(v, np.generic):
+            v = v.item()
+        if isinstance(v, float) and not np.isfinite(v):
+            v = None
+        out[k] = v
+    return out

@@ -1,0 +1,187 @@
+"""One run: the SimPy environment, the world, the team and the physics.
+
+``run(config, seed) -> Result`` is the pure function experiments map over
+seeds and parameters; it pickles cleanly and touches no global state.
+Randomness: one ``numpy.random.SeedSequence(seed)`` is spawned into a
+placement stream and a radio stream (which spawns one stream per
+transmitter), so changing the radio never moves the start positions.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import simpy
+
+from .agent import Agent, TargetRecord
+from .clock import END, PHYSICS, PhasedTimeout, at_phase, seconds, ticks, until_next
+from .config import Config
+from .control import Gains, tangential_velocity, u_alpha, u_beta, u_gamma
+from .metrics import COVERAGE_LEVELS, Recorder
+from .radio import Channel, MessageRecord
+from .sensing import Sensors
+from .world import World
+
+
+@dataclass
+class Result:
+    """Everything a run produced, as plain records and arrays."""
+
+    config: Config
+    summary: dict[str, Any]
+    timeseries: list[dict[str, Any]]
+    messages: list[MessageRecord]
+    targets: list[TargetRecord]
+    track_t: np.ndarray  # (T,)
+    track_p: np.ndarray  # (T, n, 2)
+    maps: dict[str, np.ndarray] = field(default_factory=dict)
+
+
+class Simulation:
+    """The paper's exploration system as a discrete-event simulation.
+
+    Args:
+        cfg: The scenario.
+        seed: Overrides ``cfg.sim.seed`` (the resolved config records the seed used).
+        progress: Print simulated time and coverage to stderr while running.
+    """
+
+    def __init__(self, cfg: Config, seed: int | None = None, progress: bool = False):
+        if seed is not None and seed != cfg.sim.seed:
+            cfg = cfg.replace({"sim.seed": seed})
+        self.cfg = cfg
+        self.progress = progress
+        self.env = simpy.Environment()
+        self.world = World(cfg.world)
+        placement, radio = np.random.SeedSequence(cfg.sim.seed).spawn(2)
+        if cfg.agents.start is not None:
+            starts = np.array(cfg.agents.start, dtype=float)
+            self.world.check_starts(starts)
+        else:
+            starts = self.world.place_agents(
+                cfg.agents.count, np.random.default_rng(placement),
+                cfg.agents.start_clearance, cfg.agents.start_separation,
+            )
+        self.n = len(starts)
+        self.p = starts.copy()  # positions, updated in place by the physics
+        self.v = np.zeros_like(self.p)  # v_i(0) = 0 (Sec. 5)
+        self.ref = self.p.copy()  # the point each agent's u_gamma tracks (set by its controller)
+        self.sensors = Sensors(self.world, self.p, self.v, cfg.sensing.r_s)
+        self.gains = Gains.from_config(cfg.control)
+        self.centres = self.world.grid.centres()
+        self.channel = Channel(self.env, cfg.radio, self.p, radio, log=cfg.metrics.log_messages)
+        self.stop = self.env.event()
+        self.steps = 0
+        self.agents = [Agent(self, i) for i in range(self.n)]
+        self.recorder = Recorder(self)
+        self.env.process(self.physics())
+
+    def control_input(self) -> np.ndarray:
+        """``u_i = u_alpha + u_beta + u_gamma`` of eq. (6) for every agent, in one array pass.
+
+        Agent i's row uses only what agent i measures: neighbours within
+        ``sensing.neighbour_range``, obstacle and wall points within r_s.
+        """
+        s, g, p, v = self.sensors, self.gains, self.p, self.v
+        i, j = np.nonzero(s.dist2 < self.cfg.sensing.neighbour_range**2)
+        c = s.contact
+        a, k = np.nonzero(c.distance < self.cfg.sensing.r_s)
+        vhat = tangential_velocity(v[a], c.normal[a, k], c.mu[a, k])
+        return (
+            u_alpha(p, v, i, j, g)
+            + u_beta(p, v, a, c.point[a, k], vhat, g)
+            + u_gamma(p, v, self.ref, g)
+        )
+
+    def physics(self):
+        """SimPy process: integrate eq. (6) for all agents every dt (semi-implicit Euler)."""
+        dt = self.cfg.sim.dt
+        period = ticks(dt)
+        yield at_phase(self.env, PHYSICS)
+        while True:
+            self.v += self.control_input() * dt
+            step = self.v * dt
+            self.p += step
+            self.steps += 1
+            self.sensors.refresh()
+            self.recorder.after_step(step)
+            yield until_next(self.env, period, PHYSICS)
+
+    def _progress(self):
+        start = time.perf_counter()
+        last = start
+        while True:
+            yield self.env.timeout(ticks(1.0))
+            now = time.perf_counter()
+            if now - last > 0.5:
+                last = now
+                cov = self.recorder.rows[-1]["coverage"] if self.recorder.rows else 0.0
+                print(
+                    f"\r  t = {seconds(self.env.now):7.1f} s   coverage = {100 * cov:6.2f} %",
+                    end="", file=sys.stderr, flush=True,
+                )
+
+    def run(self) -> Result:
+        """Run until full identification (``sim.stop_at_full``) or ``sim.t_max``."""
+        wall = time.perf_counter()
+        if self.progress:
+            self.env.process(self._progress())
+        t_max = PhasedTimeout(self.env, ticks(self.cfg.sim.t_max), END)
+        self.env.run(until=self.stop | t_max)
+        wall = time.perf_counter() - wall
+        if self.progress:
+            print(file=sys.stderr)
+        return self._result(wall)
+
+    def _result(self, wall: float) -> Result:
+        rec = self.recorder
+        cov, acc = rec.coverage()
+        ch = self.channel
+        summary: dict[str, Any] = {
+            "seed": self.cfg.sim.seed,
+            "n_agents": self.n,
+            "sim_time": seconds(self.env.now),
+            "wall_time": wall,
+            "completed": rec.full_at is not None,
+            "coverage": cov,
+            "accessible_coverage": acc,
+        }
+        for level in COVERAGE_LEVELS:
+            summary[f"time_to_coverage_{level}"] = rec.time_to(level)
+        summary |= {
+            "min_agent_distance": _finite(rec.min_agent_distance),
+            "min_obstacle_distance": _finite(rec.min_obstacle_distance),
+            "max_outside_area": rec.max_outside,
+            "distance_travelled": float(rec.distance.sum()),
+            "messages_sent": ch.sent,
+            "messages_delivered": ch.delivered,
+            "messages_dropped": ch.dropped,
+            "bytes_sent": ch.bytes_sent,
+            "agent_steps": self.steps * self.n,
+            "target_changes": sum(len(a.targets) for a in self.agents),
+        }
+        maps = {"team": rec.team, "truth": self.world.truth}
+        maps |= {f"agent_{a.i}": a.map.m.copy() for a in self.agents}
+        return Result(
+            config=self.cfg,
+            summary=summary,
+            timeseries=rec.rows,
+            messages=ch.records,
+            targets=sorted((r for a in self.agents for r in a.targets), key=lambda r: (r.t, r.agent)),
+            track_t=np.array(rec.track_t),
+            track_p=np.array(rec.track_p).reshape(-1, self.n, 2),
+            maps=maps,
+        )
+
+
+def _finite(x: float) -> float | None:
+    return None if not np.isfinite(x) else float(x)
+
+
+def run(cfg: Config, seed: int | None = None, progress: bool = False) -> Result:
+    """Simulate one scenario with one seed: the pure function sweeps map over."""
+    return Simulation(cfg, seed, progress).run()

@@ -1,0 +1,197 @@
+"""Anti-flocking target selection, eqs. (14)-(16), and the recalculation criteria.
+
+The criteria are those of Ganganath, Cheng and Tse (2016) as summarised in
+NOTES.md. Each is a switch in ``[recalc]`` with its distance as a multiple of
+r_s, so users can tune them. Extension point: a criterion is a branch of
+:func:`check`; add one there and a switch in :class:`~des_swarm.config.RecalcConfig`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .config import RecalcConfig, TargetingConfig
+from .infomap import UNIDENTIFIED
+from .world import Grid
+
+# Reasons a target is (re)chosen, as logged in targets.csv.
+START = "start"
+IN_RANGE = "in_range"
+KNOWN = "known"
+TOO_CLOSE = "too_close"
+CROSSED = "crossed"
+PERIODIC = "periodic"
+
+
+@dataclass(frozen=True, slots=True)
+class Report:
+    """What an agent last heard from a neighbour's beacon."""
+
+    t: float  # when the neighbour measured it (s)
+    p: np.ndarray  # its position
+    target: np.ndarray  # its target
+
+
+def benefit(
+    m: np.ndarray, centres: np.ndarray, p: np.ndarray, p_t: np.ndarray, cfg: TargetingConfig
+) -> np.ndarray:
+    """Benefit ``xi_i`` of every cell, eqs. (14)-(15).
+
+    Args:
+        m: The agent's map, flattened (N,).
+        centres: Cell centres (N, 2).
+        p: The agent's position.
+        p_t: Its current target (``p`` itself before the first target).
+        cfg: kappa_1, kappa_2, rho_gamma.
+    """
+    d_self = np.hypot(centres[:, 0] - p[0], centres[:, 1] - p[1])
+    d_tgt = np.hypot(centres[:, 0] - p_t[0], centres[:, 1] - p_t[1])
+    lam = np.exp(-cfg.kappa1 * d_self - cfg.kappa2 * d_tgt)
+    return (1 - np.abs(m)) * (cfg.rho_gamma + (1 - cfg.rho_gamma) * lam)
+
+
+def select(
+    m: np.ndarray,
+    grid: Grid,
+    p: np.ndarray,
+    p_t: np.ndarray,
+    neighbour_positions: np.ndarray,
+    r_s: float,
+    cfg: TargetingConfig,
+    exclude: np.ndarray | None = None,
+    exclude_radius: float = 0.0,
+) -> np.ndarray | None:
+    """Next target, eq. (16): the argmax of eq. (14) over the candidate set X~_i.
+
+    X~_i holds the cells farther than r_s from the agent and no closer to any
+    neighbour than to the agent (the agent's Voronoi cell). Known and occupied
+    cells have zero benefit. Where X~_i holds no unidentified cell we relax it,
+    first dropping the Voronoi condition, then the r_s condition (the paper is
+    silent; an agent should not stop while its map has gaps). Discs of
+    ``exclude_radius`` around ``exclude`` points (neighbours' targets, the
+    too-close criterion) are left out while other cells are open.
+
+    On unidentified cells eq. (14) is ``rho + (1 - rho) exp(-cost)`` with
+    ``cost = kappa_1 ||p_i - x|| + kappa_2 ||p_i^t - x||``, so its argmax is the
+    argmin of the cost. The search starts in a square window around the agent
+    and widens it until the best cell found provably beats every cell outside
+    (their cost exceeds kappa_1 times the half-width): the same cell as a
+    whole-grid search, at a fraction of the work.
+
+    Args:
+        m: The agent's map (grid shape).
+        grid: The cell grid.
+        p: The agent's position.
+        p_t: Its current target (``p`` before the first one).
+        neighbour_positions: Reported neighbour positions, shape (k, 2).
+        r_s: Sensing range.
+        cfg: kappa_1, kappa_2, rho_gamma.
+        exclude: Points whose ``exclude_radius`` discs are avoided, shape (e, 2).
+        exclude_radius: Radius of those discs.
+
+    Returns:
+        The centre of the chosen cell, or ``None`` if the map has no unidentified cell.
+    """
+    half = 2.0 * r_s
+    while True:
+        rows, cols = grid.square(p, half)
+        covers = rows == slice(0, grid.ny) and cols == slice(0, grid.nx)
+        sub = m[rows, cols]
+        r, c = np.nonzero(sub == UNIDENTIFIED)
+        x = np.column_stack([grid.xc[cols][c], grid.yc[rows][r]])
+        found = _best(x, p, p_t, neighbour_positions, r_s, cfg, exclude, exclude_radius)
+        if covers:
+            return None if found is None else found[2]
+        # Conclusive only for the strict set X~_i: cells outside might satisfy it.
+        if found is not None and found[0] == 0 and found[1] <= cfg.kappa1 * half:
+            return found[2]
+        half *= 2.0
+
+
+def _best(
+    x: np.ndarray,
+    p: np.ndarray,
+    p_t: np.ndarray,
+    neighbour_positions: np.ndarray,
+    r_s: float,
+    cfg: TargetingConfig,
+    exclude: np.ndarray | None,
+    exclude_radius: float,
+) -> tuple[int, float, np.ndarray] | None:
+    """(relaxation level, cost, cell) of the best of the unidentified cells ``x``.
+
+    Level 0 is X~_i itself; higher levels are the relaxations of :func:`select`.
+    """
+    if len(x) == 0:
+        return None
+    d_self = np.hypot(x[:, 0] - p[0], x[:, 1] - p[1])
+    cost = cfg.kappa1 * d_self + cfg.kappa2 * np.hypot(x[:, 0] - p_t[0], x[:, 1] - p_t[1])
+    far = d_self > r_s
+    voronoi = np.ones(len(x), dtype=bool)
+    for q in neighbour_positions:
+        voronoi &= np.hypot(x[:, 0] - q[0], x[:, 1] - q[1]) >= d_self
+    allowed = np.ones(len(x), dtype=bool)
+    for e in exclude if exclude is not None else ():
+        allowed &= np.hypot(x[:, 0] - e[0], x[:, 1] - e[1]) >= exclude_radius
+    levels = (allowed & far & voronoi, allowed & far, allowed, far, np.ones_like(far))
+    for level, mask in enumerate(levels):
+        if mask.any():
+            k = int(np.argmin(np.where(mask, cost, np.inf)))
+            return level, float(cost[k]), x[k].copy()
+    return None  # pragma: no cover - the last mask is all-true
+
+
+@dataclass(frozen=True, slots=True)
+class Decision:
+    """Outcome of :func:`check`: why to recalculate (or ``None``), with whom to swap, what to avoid."""
+
+    reason: str | None
+    swap_with: int | None = None
+    exclude: tuple[np.ndarray, ...] = ()
+
+
+def check(
+    p: np.ndarray,
+    target: np.ndarray,
+    target_value: int,
+    since_choice: float,
+    neighbours: dict[int, Report],
+    r_s: float,
+    cfg: RecalcConfig,
+) -> Decision:
+    """The recalculation criteria, checked after the sensing step (NOTES.md).
+
+    Args:
+        p: The agent's position.
+        target: Its target.
+        target_value: Its own map's value at the target cell now.
+        since_choice: Seconds since the target was chosen.
+        neighbours: Fresh neighbour reports, by agent id.
+        r_s: Sensing range.
+        cfg: The ``[recalc]`` switches.
+    """
+    d_own = float(np.hypot(*(p - target)))
+    if cfg.in_range and d_own < cfg.in_range_factor * r_s:
+        return Decision(IN_RANGE)
+    if cfg.known and target_value != UNIDENTIFIED:
+        return Decision(KNOWN)
+    if cfg.period > 0 and since_choice >= cfg.period:
+        return Decision(PERIODIC)
+    # Nearest neighbours first: an order that does not depend on the agents' labels.
+    order = sorted(neighbours.items(), key=lambda kv: float(np.hypot(*(kv[1].p - p))))
+    close = []
+    for j, rep in order:
+        d_j_own = float(np.hypot(*(rep.p - rep.target)))
+        if cfg.crossed:
+            mine_from_j = float(np.hypot(*(rep.p - target)))
+            theirs_from_me = float(np.hypot(*(p - rep.target)))
+            if mine_from_j < d_own and theirs_from_me < d_j_own:
+                return Decision(CROSSED, swap_with=j)
+        if cfg.too_close and float(np.hypot(*(rep.target - target))) < cfg.too_close_factor * r_s:
+            if d_j_own < d_own:
+                close.append(rep.target)
+    if close:
+        return Decision(TOO_CLOSE, exclude=tuple(close))
+    return Decision(None)

@@ -1,0 +1,312 @@
+"""The exploration area: cell grid, obstacles, walls and the ground truth.
+
+Obstacles are circles and convex polygons. The world answers the one
+geometric question the agents' range sensors ask: the closest point of each
+obstacle (the "beta-agent" of Olfati-Saber 2006, see NOTES.md), vectorised
+over obstacles and edges. The area's edges, known a priori (paper Sec. 3),
+are walls that repel agents like obstacles but are not mapped.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .config import ConfigError, WorldConfig
+
+WALL = -1
+"""Obstacle id reported for the area's walls."""
+
+
+@dataclass(frozen=True)
+class Grid:
+    """The cell grid of the information maps.
+
+    Row ``mu`` runs along y (row 0 at the bottom), column ``nu`` along x, as
+    the paper's ``M_i = [m_i(x_{mu,nu})]``.
+    """
+
+    x0: float
+    y0: float
+    cell: float
+    nx: int
+    ny: int
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        """(rows, columns)."""
+        return (self.ny, self.nx)
+
+    @property
+    def xc(self) -> np.ndarray:
+        """Cell-centre x coordinates, one per column."""
+        return self.x0 + (np.arange(self.nx) + 0.5) * self.cell
+
+    @property
+    def yc(self) -> np.ndarray:
+        """Cell-centre y coordinates, one per row."""
+        return self.y0 + (np.arange(self.ny) + 0.5) * self.cell
+
+    def centres(self) -> np.ndarray:
+        """All cell centres ``x_{mu,nu}`` as an array of shape (rows * columns, 2), row-major."""
+        xx, yy = np.meshgrid(self.xc, self.yc)
+        return np.column_stack([xx.ravel(), yy.ravel()])
+
+    def cell_of(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(rows, cols) of the cells that hold ``points`` (shape (k, 2)), clipped to the grid."""
+        pts = np.atleast_2d(points)
+        col = np.clip(((pts[:, 0] - self.x0) // self.cell).astype(np.intp), 0, self.nx - 1)
+        row = np.clip(((pts[:, 1] - self.y0) // self.cell).astype(np.intp), 0, self.ny - 1)
+        return row, col
+
+    def square(self, p: np.ndarray, half: float) -> tuple[slice, slice]:
+        """Rows and columns of the cells whose centre is within ``half`` of ``p`` in x and in y."""
+        c = self.cell
+        c0 = max(int(np.ceil((p[0] - half - self.x0) / c - 0.5)), 0)
+        c1 = min(int(np.floor((p[0] + half - self.x0) / c - 0.5)) + 1, self.nx)
+        r0 = max(int(np.ceil((p[1] - half - self.y0) / c - 0.5)), 0)
+        r1 = min(int(np.floor((p[1] + half - self.y0) / c - 0.5)) + 1, self.ny)
+        return slice(r0, max(r1, r0)), slice(c0, max(c1, c0))
+
+    def window(self, p: np.ndarray, radius: float) -> tuple[slice, slice, np.ndarray]:
+        """Cells whose centre lies within ``radius`` of ``p``: (row slice, col slice, mask)."""
+        rows, cols = self.square(p, radius)
+        dx = self.x0 + (np.arange(cols.start, cols.stop) + 0.5) * self.cell - p[0]
+        dy = self.y0 + (np.arange(rows.start, rows.stop) + 0.5) * self.cell - p[1]
+        return rows, cols, dy[:, None] ** 2 + dx[None, :] ** 2 <= radius * radius
+
+
+@dataclass(frozen=True)
+class Contact:
+    """Closest points of every obstacle (and wall) to each agent.
+
+    Arrays have shape (n agents, k, ...): circles, then polygons, then walls;
+    ``ident`` (k,) names the obstacle of each column. ``normal`` is the unit vector from the point to the agent
+    (the outward normal ``a``); ``mu`` scales the tangential velocity
+    (``R / ||p - y||`` for circles, 1 otherwise, NOTES.md).
+    """
+
+    point: np.ndarray  # (n, k, 2)
+    normal: np.ndarray  # (n, k, 2)
+    distance: np.ndarray  # (n, k), negative inside an obstacle
+    mu: np.ndarray  # (n, k)
+    ident: np.ndarray  # (k,) obstacle index or WALL
+
+
+class World:
+    """Geometry of the exploration area (paper Sec. 5), built once from the config."""
+
+    def __init__(self, cfg: WorldConfig):
+        self.cfg = cfg
+        (x0, x1), (y0, y1) = cfg.x_range, cfg.y_range
+        nx = round((x1 - x0) / cfg.cell_size)
+        ny = round((y1 - y0) / cfg.cell_size)
+        if abs(nx * cfg.cell_size - (x1 - x0)) > 1e-9 or abs(ny * cfg.cell_size - (y1 - y0)) > 1e-9:
+            raise ConfigError(
+                f"world.cell_size = {cfg.cell_size} does not divide the area "
+                f"{x1 - x0:g} x {y1 - y0:g}; allowed: a size that tiles the area"
+            )
+        self.grid = Grid(x0, y0, cfg.cell_size, nx, ny)
+        self.bounds = np.array([[x0, y0], [x1, y1]], dtype=float)
+        circles = [o for o in cfg.obstacles if o.kind == "circle"]
+        polys = [o for o in cfg.obstacles if o.kind == "polygon"]
+        self._circle_ids = np.array(
+            [i for i, o in enumerate(cfg.obstacles) if o.kind == "circle"], dtype=np.intp
+        )
+        self._poly_ids = np.array(
+            [i for i, o in enumerate(cfg.obstacles) if o.kind == "polygon"], dtype=np.intp
+        )
+        self.circle_centres = np.array([o.center for o in circles], dtype=float).reshape(-1, 2)
+        self.circle_radii = np.array([o.radius for o in circles], dtype=float)
+        self.polygons = [_ccw(np.array(o.vertices, dtype=float)) for o in polys]
+        self._edges = _padded_edges(self.polygons)
+        # Bounding circles of the polygons, for the broad phase of contacts().
+        self._bound_c = np.array([v.mean(axis=0) for v in self.polygons]).reshape(-1, 2)
+        self._bound_r = np.array(
+            [np.linalg.norm(v - c, axis=1).max() for v, c in zip(self.polygons, self._bound_c)]
+        )
+        self.n_obstacles = len(cfg.obstacles)
+        self.n_walls = 4 if cfg.walls else 0
+        self.ident = np.concatenate(
+            [self._circle_ids, self._poly_ids, np.full(self.n_walls, WALL, dtype=np.intp)]
+        )
+        """Obstacle index of each column of :meth:`contacts` (WALL for the walls)."""
+        self.truth = self._ground_truth()
+
+    # -- ground truth -------------------------------------------------------------------
+    def inside(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """Index of the obstacle containing each point (x, y arrays broadcast), or -1."""
+        x, y = np.broadcast_arrays(np.asarray(x, float), np.asarray(y, float))
+        which = np.full(x.shape, -1, dtype=np.intp)
+        for k, (c, r) in enumerate(zip(self.circle_centres, self.circle_radii)):
+            which[(x - c[0]) ** 2 + (y - c[1]) ** 2 < r * r] = self._circle_ids[k]
+        for k, verts in enumerate(self.polygons):
+            a, b = verts, np.roll(verts, -1, axis=0)
+            cross = (b[:, 0] - a[:, 0]) * (y[..., None] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (
+                x[..., None] - a[:, 0]
+            )
+            which[np.all(cross > 0, axis=-1)] = self._poly_ids[k]
+        return which
+
+    def _ground_truth(self) -> np.ndarray:
+        """-1 for cells whose centre lies inside an obstacle, 1 elsewhere (int8, grid shape)."""
+        xx, yy = np.meshgrid(self.grid.xc, self.grid.yc)
+        return np.where(self.inside(xx, yy) >= 0, -1, 1).astype(np.int8)
+
+    def obstacle_cells(self) -> np.ndarray:
+        """Obstacle index of every cell (grid shape), -1 for free cells."""
+        xx, yy = np.meshgrid(self.grid.xc, self.grid.yc)
+        return self.inside(xx, yy)
+
+    # -- range sensing ------------------------------------------------------------------
+    def contacts(self, p: np.ndarray, cutoff: float = np.inf) -> Contact:
+        """Closest point of every obstacle and wall to each position ``p`` (shape (n, 2)).
+
+        The arrays of the returned :class:`Contact` have shape (n, k, ...), k
+        columns in the order of :attr:`ident`. Polygons farther than ``cutoff``
+        from an agent (by their bounding circle) are not resolved for it: their
+        distance is the lower bound ``||p - c|| - R_bound`` (>= cutoff) and their
+        point is NaN, which no range sensor within ``cutoff`` can see.
+        """
+        n, nc, npoly = len(p), len(self.circle_radii), len(self.polygons)
+        k = nc + npoly + self.n_walls
+        point, normal = np.empty((n, k, 2)), np.empty((n, k, 2))
+        dist, mu = np.empty((n, k)), np.ones((n, k))
+        if nc:
+            d = p[:, None, :] - self.circle_centres
+            nd = np.sqrt((d * d).sum(axis=2))
+            a = d / nd[..., None]
+            normal[:, :nc] = a
+            point[:, :nc] = self.circle_centres + a * self.circle_radii[:, None]
+            dist[:, :nc] = nd - self.circle_radii
+            mu[:, :nc] = self.circle_radii / nd
+        if npoly:
+            s = slice(nc, nc + npoly)
+            d = p[:, None, :] - self._bound_c
+            bound = np.sqrt((d * d).sum(axis=2)) - self._bound_r
+            rows = np.flatnonzero((bound < cutoff).any(axis=1))
+            if len(rows) < n:
+                point[:, s], normal[:, s], dist[:, s] = np.nan, np.nan, bound
+            if len(rows):
+                q, a, dd = _closest_on_polygons(p[rows], *self._edges)
+                point[rows, s], normal[rows, s], dist[rows, s] = q, a, dd
+        if self.n_walls:
+            (x0, y0), (x1, y1) = self.bounds
+            w = nc + npoly
+            point[:, w:] = p[:, None, :]
+            point[:, w, 0], point[:, w + 1, 0] = x0, x1
+            point[:, w + 2, 1], point[:, w + 3, 1] = y0, y1
+            normal[:, w:] = _WALL_NORMALS
+            dist[:, w] = p[:, 0] - x0
+            dist[:, w + 1] = x1 - p[:, 0]
+            dist[:, w + 2] = p[:, 1] - y0
+            dist[:, w + 3] = y1 - p[:, 1]
+        return Contact(point, normal, dist, mu, self.ident)
+
+    def clearance(self, p: np.ndarray) -> np.ndarray:
+        """Signed distance of each position (shape (n, 2)) to the nearest obstacle (not walls)."""
+        best = np.full(len(p), np.inf)
+        if len(self.circle_radii):
+            d = np.linalg.norm(p[:, None, :] - self.circle_centres[None], axis=2)
+            best = np.minimum(best, (d - self.circle_radii).min(axis=1))
+        if self.polygons:
+            best = np.minimum(best, _closest_on_polygons(p, *self._edges)[2].min(axis=1))
+        return best
+
+    # -- placement ----------------------------------------------------------------------
+    def place_agents(
+        self, count: int, rng: np.random.Generator, clearance: float, separation: float
+    ) -> np.ndarray:
+        """Random start positions in free space (rejection sampling, seeded)."""
+        (x0, y0), (x1, y1) = self.bounds
+        out: list[np.ndarray] = []
+        for _ in range(200 * count + 1000):
+            if len(out) == count:
+                break
+            p = rng.uniform([x0 + clearance, y0 + clearance], [x1 - clearance, y1 - clearance])
+            if self.clearance(p[None])[0] < clearance:
+                continue
+            if out and np.min(np.linalg.norm(np.array(out) - p, axis=1)) < separation:
+                continue
+            out.append(p)
+        if len(out) < count:
+            raise ConfigError(
+                f"agents.count = {count}: no room to place the agents with "
+                f"agents.start_clearance = {clearance} and agents.start_separation = {separation}; "
+                "allowed: fewer agents, smaller clearances, or a larger area"
+            )
+        return np.array(out)
+
+    def check_starts(self, starts: np.ndarray) -> None:
+        """Refuse explicit start positions outside the area or inside an obstacle."""
+        (x0, y0), (x1, y1) = self.bounds
+        for i, (x, y) in enumerate(starts):
+            if not (x0 < x < x1 and y0 < y < y1):
+                raise ConfigError(
+                    f"agents.start[{i}] = [{x:g}, {y:g}] is outside the area; allowed: a point in "
+                    f"({x0:g}, {x1:g}) x ({y0:g}, {y1:g})"
+                )
+        inside = self.clearance(starts) <= 0
+        if inside.any():
+            i = int(np.argmax(inside))
+            raise ConfigError(
+                f"agents.start[{i}] = {starts[i].tolist()} is inside an obstacle; allowed: a point "
+                "in free space"
+            )
+
+
+_WALL_NORMALS = np.array([[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]])
+
+
+def _ccw(verts: np.ndarray) -> np.ndarray:
+    """Vertices in counter-clockwise order (shoelace sign)."""
+    x, y = verts[:, 0], verts[:, 1]
+    area = 0.5 * np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y)
+    return verts if area > 0 else verts[::-1].copy()
+
+
+def _padded_edges(polygons: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+    """Edges of all polygons padded to one array: starts (P, E, 2) and edge vectors (P, E, 2).
+
+    Padding repeats a polygon's first edge, so it never changes the closest point.
+    """
+    if not polygons:
+        return np.empty((0, 0, 2)), np.empty((0, 0, 2))
+    emax = max(len(v) for v in polygons)
+    a = np.zeros((len(polygons), emax, 2))
+    d = np.zeros((len(polygons), emax, 2))
+    for k, v in enumerate(polygons):
+        n = len(v)
+        a[k, :n] = v
+        d[k, :n] = np.roll(v, -1, axis=0) - v
+        a[k, n:] = v[0]
+        d[k, n:] = d[k, 0]
+    return a, d
+
+
+def _closest_on_polygons(
+    p: np.ndarray, a: np.ndarray, d: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Closest boundary point, outward unit normal and signed distance per convex polygon.
+
+    Args:
+        p: Positions, shape (n, 2).
+        a: Edge starts, shape (P, E, 2).
+        d: Edge vectors, shape (P, E, 2).
+
+    Returns:
+        Points (n, P, 2), normals (n, P, 2), signed distances (n, P), negative inside.
+    """
+    rel = p[:, None, None, :] - a  # (n, P, E, 2)
+    t = np.clip((rel * d).sum(axis=3) / (d * d).sum(axis=2), 0.0, 1.0)
+    diff = rel - t[..., None] * d
+    dist2 = (diff * diff).sum(axis=3)
+    n, npoly, e = dist2.shape
+    flat = np.argmin(dist2, axis=2).ravel() + e * np.arange(n * npoly)
+    best = diff.reshape(-1, 2)[flat].reshape(n, npoly, 2)
+    dist = np.sqrt(dist2.ravel()[flat]).reshape(n, npoly)
+    cross = d[..., 0] * rel[..., 1] - d[..., 1] * rel[..., 0]
+    sign = np.where((cross > 0).all(axis=2), -1.0, 1.0)
+    normal = best * (sign / np.maximum(dist, 1e-12))[..., None]
+    return p[:, None, :] - best, normal, sign * dist
