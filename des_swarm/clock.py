@@ -10,9 +10,13 @@ SimPy orders its event queue by ``(time, priority, event id)``
 (``simpy.core.Environment.schedule``). We use the priority as a **phase**:
 everything that happens at one instant happens in this order::
 
-    SENSE   < SEND   < RADIO    < DECIDE   < CONTROL  < PHYSICS  < RECORD  < END
-    sensors   beacons  deliveries  targets    u_i        p, v       metrics   t_max
-              & maps
+    RECORD  < END    < SENSE   < SEND   < RADIO      < DECIDE  < CONTROL    < PHYSICS
+    metrics   t_max    sensors   beacons  deliveries   targets   references   u, v, p
+                                 & maps
+
+PHYSICS at tick t integrates from t to t + dt, so RECORD at t, which comes
+first, sees the state at t (at t = 0, the start positions); a run that ends
+at ``t_max`` records that instant and stops before anything else happens.
 
 Within a phase agents only read state written in earlier phases (positions
 from the last physics step, messages delivered in RADIO), so the order among
@@ -32,14 +36,14 @@ from simpy.events import Event
 TICKS_PER_SECOND = 1_000_000
 """One tick is one microsecond."""
 
-SENSE = 2
-SEND = 3
-RADIO = 4
-DECIDE = 5
-CONTROL = 6
-PHYSICS = 7
-RECORD = 8
-END = 9
+RECORD = 2
+END = 3
+SENSE = 4
+SEND = 5
+RADIO = 6
+DECIDE = 7
+CONTROL = 8
+PHYSICS = 9
 
 
 def ticks(seconds: float) -> int:

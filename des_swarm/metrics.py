@@ -1,8 +1,9 @@
 """What a run measures: the team's coverage over time, safety margins, traffic.
 
-The recorder is a SimPy process in the RECORD phase, after physics, so each
-sample sees the state at the end of its instant. It emits plain records
-(dicts); pandas lives at the edge (:mod:`des_swarm.output`).
+The recorder samples in the RECORD phase, first in each instant, so a sample
+at t sees the state at t. Safety extremes are updated after every physics
+step. It emits plain records (dicts); pandas lives at the edge
+(:mod:`des_swarm.output`).
 """
 
 from __future__ import annotations
