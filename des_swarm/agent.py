@@ -113,8 +113,13 @@ class Agent:
             self._choose(targeting.START, neighbours)
             return
         decision = targeting.check(
-            p, self.target, self.map.value_at(self.target), seconds(self.env.now - self.target_since),
-            neighbours, self.cfg.sensing.r_s, self.cfg.recalc,
+            p,
+            self.target,
+            self.map.value_at(self.target),
+            seconds(self.env.now - self.target_since),
+            neighbours,
+            self.cfg.sensing.r_s,
+            self.cfg.recalc,
         )
         if decision.reason is None:
             return
@@ -127,8 +132,14 @@ class Agent:
         pos = np.array([r.p for r in neighbours.values()]).reshape(-1, 2)
         previous = self.target if self.target is not None else self.p
         new = targeting.select(
-            self.map.m, self.sim.world.grid, self.p, previous, pos, self.cfg.sensing.r_s,
-            self.cfg.targeting, np.array(exclude).reshape(-1, 2),
+            self.map.m,
+            self.sim.world.grid,
+            self.p,
+            previous,
+            pos,
+            self.cfg.sensing.r_s,
+            self.cfg.targeting,
+            np.array(exclude).reshape(-1, 2),
             self.cfg.recalc.too_close_factor * self.cfg.sensing.r_s,
         )
         if new is None:  # map complete: hold position

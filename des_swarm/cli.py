@@ -48,7 +48,11 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--seed", type=int, default=None, help="seed (default: sim.seed, 0)")
     run.add_argument("--out", default="runs/latest", help="output directory (default: runs/latest)")
     run.add_argument(
-        "--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
         help="override a config key in dotted form, e.g. --set radio.loss=0.5 (repeatable)",
     )
     run.add_argument("--quiet", action="store_true", help="no progress line")

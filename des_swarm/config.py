@@ -51,7 +51,9 @@ class ObstacleSpec:
 
 
 PAPER_OBSTACLES = (
-    ObstacleSpec(kind="polygon", vertices=((-34.0, 6.0), (-10.0, 10.0), (-14.0, 32.0), (-36.0, 28.0))),
+    ObstacleSpec(
+        kind="polygon", vertices=((-34.0, 6.0), (-10.0, 10.0), (-14.0, 32.0), (-36.0, 28.0))
+    ),
     ObstacleSpec(kind="circle", center=(18.0, -16.0), radius=11.0),
 )
 """The paper's Sec. 5 scene: one convex polygon and one circle. The paper gives no
@@ -149,9 +151,13 @@ class RecalcConfig:
     in_range_factor: float = _f(1.0, "multiple of r_s for in_range", *_nonneg)
     known: bool = _f(True, "recalculate when the target cell became known (sensed or merged)")
     too_close: bool = _f(True, "recalculate when a neighbour's target is too close to ours")
-    too_close_factor: float = _f(1.0, "multiple of r_s for too_close (also the excluded disc)", *_nonneg)
+    too_close_factor: float = _f(
+        1.0, "multiple of r_s for too_close (also the excluded disc)", *_nonneg
+    )
     crossed: bool = _f(True, "swap targets with a neighbour when each is closer to the other's")
-    period: float = _f(0.0, "periodic fallback (s): recalculate at least this often; 0 = off", *_nonneg)
+    period: float = _f(
+        0.0, "periodic fallback (s): recalculate at least this often; 0 = off", *_nonneg
+    )
     neighbour_timeout: float = _f(
         1.0, "a neighbour report older than this (s) is ignored by targeting", *_pos
     )
@@ -173,7 +179,9 @@ class RadioConfig:
     latency: float = _f(0.0, "propagation and processing delay per message (s)", *_nonneg)
     loss: float = _f(0.0, "probability that a receiver loses a message", *_unit)
     queue_capacity: int = _f(
-        64, "messages waiting at a transmitter; more are dropped ('queue')", lambda x: x >= 1,
+        64,
+        "messages waiting at a transmitter; more are dropped ('queue')",
+        lambda x: x >= 1,
         "an integer >= 1",
     )
     header_bytes: int = _f(16, "link-layer header added to every message (bytes)", *_nonneg)
@@ -186,11 +194,14 @@ class CommConfig:
     beacon_period: float = _f(0.1, "period of position/target beacons (s)", *_pos)
     map_period: float = _f(0.2, "period of map-merge messages to each neighbour (s)", *_pos)
     map_policy: str = _f(
-        "delta", "'delta': cells new to that peer; 'full': the whole map",
-        lambda x: x in ("delta", "full"), "'delta' or 'full'",
+        "delta",
+        "'delta': cells new to that peer; 'full': the whole map",
+        lambda x: x in ("delta", "full"),
+        "'delta' or 'full'",
     )
     full_refresh_period: float = _f(
-        5.0, "with 'delta', resend the whole map to each peer this often (s); 0 = never",
+        5.0,
+        "with 'delta', resend the whole map to each peer this often (s); 0 = never",
         *_nonneg,
     )
 
@@ -199,7 +210,9 @@ class CommConfig:
 class MetricsConfig:
     """What is recorded."""
 
-    period: float = _f(0.1, "time-series sampling period (s); resolution of time_to_coverage", *_pos)
+    period: float = _f(
+        0.1, "time-series sampling period (s); resolution of time_to_coverage", *_pos
+    )
     log_messages: bool = _f(True, "record every message in messages.csv")
 
 
@@ -254,7 +267,8 @@ def _set_dotted(data: dict[str, Any], key: str, value: Any) -> None:
         if part not in node or not isinstance(node[part], dict):
             if part not in _SECTIONS:
                 raise ConfigError(
-                    f"unknown key '{key}': '{part}' is not a section; allowed: {', '.join(_SECTIONS)}"
+                    f"unknown key '{key}': '{part}' is not a section; "
+                    f"allowed: {', '.join(_SECTIONS)}"
                 )
             node[part] = {}
         node = node[part]
@@ -332,7 +346,9 @@ def _coerce(tp: Any, value: Any, key: str) -> Any:
             return tuple(_coerce(args[0], v, f"{key}[{i}]") for i, v in enumerate(value))
         if len(value) != len(args):
             raise ConfigError(f"{key} = {value!r} must have {len(args)} elements")
-        return tuple(_coerce(a, v, f"{key}[{i}]") for i, (a, v) in enumerate(zip(args, value)))
+        return tuple(
+            _coerce(a, v, f"{key}[{i}]") for i, (a, v) in enumerate(zip(args, value, strict=True))
+        )
     if dataclasses.is_dataclass(tp):
         return _build(tp, value, key)
     raise ConfigError(f"{key}: unsupported type {tp}")  # pragma: no cover
@@ -342,7 +358,9 @@ def _check_cross_fields(cfg: Config) -> None:
     w = cfg.world
     for name, (lo, hi) in (("world.x_range", w.x_range), ("world.y_range", w.y_range)):
         if not lo < hi:
-            raise ConfigError(f"{name} = [{lo}, {hi}] is empty; allowed: [low, high] with low < high")
+            raise ConfigError(
+                f"{name} = [{lo}, {hi}] is empty; allowed: [low, high] with low < high"
+            )
     for i, ob in enumerate(w.obstacles):
         _check_obstacle(ob, f"world.obstacles[{i}]", w)
     steps = cfg.sim.control_period / cfg.sim.dt
@@ -365,8 +383,10 @@ def _check_obstacle(ob: ObstacleSpec, key: str, w: WorldConfig) -> None:
             raise ConfigError(f"{key}: a circle needs 'center' and 'radius' (and no 'vertices')")
         if not ob.radius > 0:
             raise ConfigError(f"{key}.radius = {ob.radius} is out of range; allowed: a number > 0")
-        pts = [(ob.center[0] - ob.radius, ob.center[1] - ob.radius),
-               (ob.center[0] + ob.radius, ob.center[1] + ob.radius)]
+        pts = [
+            (ob.center[0] - ob.radius, ob.center[1] - ob.radius),
+            (ob.center[0] + ob.radius, ob.center[1] + ob.radius),
+        ]
     elif ob.kind == "polygon":
         if ob.vertices is None or ob.center is not None or ob.radius is not None:
             raise ConfigError(f"{key}: a polygon needs 'vertices' (and no 'center' or 'radius')")
@@ -415,7 +435,9 @@ def parse_overrides(items: list[str]) -> dict[str, Any]:
     for item in items:
         key, sep, text = item.partition("=")
         if not sep or not key.strip():
-            raise ConfigError(f"--set {item!r} is malformed; allowed: KEY=VALUE, e.g. radio.loss=0.5")
+            raise ConfigError(
+                f"--set {item!r} is malformed; allowed: KEY=VALUE, e.g. radio.loss=0.5"
+            )
         out[key.strip()] = parse_value(text.strip())
     return out
 
@@ -438,12 +460,29 @@ def load(path: str | Path | None = None, overrides: Mapping[str, Any] | None = N
     return cfg.replace(overrides) if overrides else cfg
 
 
+def _show(value: Any) -> str:
+    """A default as it would be written in TOML."""
+    if value is None:
+        return "unset"
+    if isinstance(value, bool):
+        return str(value).lower()
+    if isinstance(value, tuple):
+        return "[" + ", ".join(_show(v) for v in value) + "]"
+    return (
+        repr(value)
+        if isinstance(value, str)
+        else f"{value:g}"
+        if isinstance(value, float)
+        else str(value)
+    )
+
+
 def reference() -> list[tuple[str, str, str]]:
     """(dotted key, default, doc) for every key, in order: the README's config table."""
     rows = []
+    hints = typing.get_type_hints(Config)
     for section in dataclasses.fields(Config):
-        for f in dataclasses.fields(section.type if isinstance(section.type, type) else
-                                    typing.get_type_hints(Config)[section.name]):
-            default = f.default if f.default is not dataclasses.MISSING else "see paper.toml"
-            rows.append((f"{section.name}.{f.name}", repr(default), f.metadata.get("doc", "")))
+        for f in dataclasses.fields(hints[section.name]):
+            default = "the paper's scene" if f.name == "obstacles" else _show(f.default)
+            rows.append((f"{section.name}.{f.name}", default, f.metadata.get("doc", "")))
     return rows

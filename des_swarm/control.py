@@ -37,7 +37,7 @@ def bump(z: np.ndarray, h: float) -> np.ndarray:
 
 
 def phi(z: np.ndarray, d: float, h: float) -> np.ndarray:
-    """Repulsive action function, eqs. (11)-(12): ``rho_h(z/d) (sigma_1(z - d) - 1)``, zero for z >= d."""
+    """Repulsive action, eqs. (11)-(12): ``rho_h(z/d) (sigma_1(z - d) - 1)``, zero for z >= d."""
     return bump(z / d, h) * (sigma_1(z - d) - 1.0)
 
 
@@ -95,8 +95,10 @@ def u_alpha(p: np.ndarray, v: np.ndarray, i: np.ndarray, j: np.ndarray, g: Gains
     anti-flocking is not turned into flocking.
 
     Args:
-        p, v: Positions and velocities of all agents, shape (n, 2).
-        i, j: The pairs of the sets N_i^alpha: agent ``i[m]`` measures agent ``j[m]``.
+        p: Positions of all agents, shape (n, 2).
+        v: Their velocities, shape (n, 2).
+        i: First members of the pairs of the sets N_i^alpha, shape (m,).
+        j: Second members: agent ``i[m]`` measures agent ``j[m]``.
         g: Gains.
 
     Returns:
@@ -119,7 +121,8 @@ def u_beta(
     """Obstacle avoidance, eq. (10) with phi_beta of eq. (12) and weights b_{i,k}, for every agent.
 
     Args:
-        p, v: Positions and velocities, shape (n, 2).
+        p: Positions, shape (n, 2).
+        v: Velocities, shape (n, 2).
         i: Agent of each detected obstacle point (the sets N_i^beta, eq. 8), shape (m,).
         phat: The detected closest points, shape (m, 2).
         vhat: The velocity projected onto the obstacle's tangent there, shape (m, 2).

@@ -61,7 +61,7 @@ class InformationMap:
         return int(fresh.sum())
 
     def occupy(self, points: np.ndarray) -> int:
-        """Cells holding sensed obstacle points become occupied (Sec. 4.2). Returns the count new."""
+        """Cells holding sensed obstacle points become occupied (Sec. 4.2); returns how many."""
         if len(points) == 0:
             return 0
         r, c = self.grid.cell_of(points)

@@ -45,7 +45,9 @@ def timeseries_frame(result: Result) -> pd.DataFrame:
 def messages_frame(result: Result) -> pd.DataFrame:
     """One row per (message, receiver): delivered or dropped, with reason, size and latency."""
     fields = [f.name for f in dataclasses.fields(MessageRecord)]
-    return pd.DataFrame.from_records([dataclasses.astuple(r) for r in result.messages], columns=fields)
+    return pd.DataFrame.from_records(
+        [dataclasses.astuple(r) for r in result.messages], columns=fields
+    )
 
 
 def targets_frame(result: Result) -> pd.DataFrame:

@@ -34,7 +34,12 @@ def draw_map(ax, m: np.ndarray, cfg: Config) -> None:
     """Draw an information map (values -1, 0, 1) on the EA's coordinates."""
     (x0, x1), (y0, y1) = cfg.world.x_range, cfg.world.y_range
     ax.imshow(
-        m, origin="lower", extent=(x0, x1, y0, y1), cmap=MAP_CMAP, vmin=-1.5, vmax=1.5,
+        m,
+        origin="lower",
+        extent=(x0, x1, y0, y1),
+        cmap=MAP_CMAP,
+        vmin=-1.5,
+        vmax=1.5,
         interpolation="nearest",
     )
     for ob in cfg.world.obstacles:
@@ -61,7 +66,9 @@ def draw_agents(ax, track_p: np.ndarray, upto: int | None = None, size: float = 
         angle = np.arctan2(heading[1], heading[0])
         tri = np.array([[1.0, 0.0], [-0.6, 0.55], [-0.6, -0.55]]) * size
         rot = np.array([[np.cos(angle), -np.sin(angle)], [np.sin(angle), np.cos(angle)]])
-        ax.add_patch(PolygonPatch(path[-1] + tri @ rot.T, closed=True, fc="white", ec="black", lw=0.6))
+        ax.add_patch(
+            PolygonPatch(path[-1] + tri @ rot.T, closed=True, fc="white", ec="black", lw=0.6)
+        )
 
 
 def plot_map(result, file: IO[bytes] | str) -> None:

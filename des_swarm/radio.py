@@ -153,8 +153,16 @@ class Channel:
         if self.log_enabled:
             self.records.append(
                 MessageRecord(
-                    seconds(msg.t_sent), seconds(now), msg.sender, rx, msg.kind, msg.seq,
-                    msg.size, outcome, reason, seconds(now - msg.t_sent),
+                    seconds(msg.t_sent),
+                    seconds(now),
+                    msg.sender,
+                    rx,
+                    msg.kind,
+                    msg.seq,
+                    msg.size,
+                    outcome,
+                    reason,
+                    seconds(now - msg.t_sent),
                 )
             )
 
@@ -178,8 +186,13 @@ class Radio:
     def send(self, kind: str, payload: bytes, dest: int | None = None) -> Message | None:
         """Queue a message for transmission; returns it, or ``None`` if the queue was full."""
         msg = Message(
-            kind, self.owner, self._seq, payload, self.channel.cfg.header_bytes + len(payload),
-            self.env.now, dest,
+            kind,
+            self.owner,
+            self._seq,
+            payload,
+            self.channel.cfg.header_bytes + len(payload),
+            self.env.now,
+            dest,
         )
         self._seq += 1
         self.channel.sent += 1

@@ -63,8 +63,10 @@ class Simulation:
             self.world.check_starts(starts)
         else:
             starts = self.world.place_agents(
-                cfg.agents.count, np.random.default_rng(placement),
-                cfg.agents.start_clearance, cfg.agents.start_separation,
+                cfg.agents.count,
+                np.random.default_rng(placement),
+                cfg.agents.start_clearance,
+                cfg.agents.start_separation,
             )
         self.n = len(starts)
         self.p = starts.copy()  # positions, updated in place by the physics
@@ -120,10 +122,10 @@ class Simulation:
             if now - last > 0.5:
                 last = now
                 cov = self.recorder.rows[-1]["coverage"] if self.recorder.rows else 0.0
-                print(
-                    f"\r  t = {seconds(self.env.now):7.1f} s   coverage = {100 * cov:6.2f} %",
-                    end="", file=sys.stderr, flush=True,
+                sys.stderr.write(
+                    f"\r  t = {seconds(self.env.now):7.1f} s   coverage = {100 * cov:6.2f} %"
                 )
+                sys.stderr.flush()
 
     def run(self) -> Result:
         """Run until full identification (``sim.stop_at_full``) or ``sim.t_max``."""
@@ -134,7 +136,7 @@ class Simulation:
         self.env.run(until=self.stop | t_max)
         wall = time.perf_counter() - wall
         if self.progress:
-            print(file=sys.stderr)
+            sys.stderr.write("\n")
         return self._result(wall)
 
     def _result(self, wall: float) -> Result:
@@ -171,7 +173,9 @@ class Simulation:
             summary=summary,
             timeseries=rec.rows,
             messages=ch.records,
-            targets=sorted((r for a in self.agents for r in a.targets), key=lambda r: (r.t, r.agent)),
+            targets=sorted(
+                (r for a in self.agents for r in a.targets), key=lambda r: (r.t, r.agent)
+            ),
             track_t=np.array(rec.track_t),
             track_p=np.array(rec.track_p).reshape(-1, self.n, 2),
             maps=maps,

@@ -145,7 +145,7 @@ def _best(
 
 @dataclass(frozen=True, slots=True)
 class Decision:
-    """Outcome of :func:`check`: why to recalculate (or ``None``), with whom to swap, what to avoid."""
+    """Outcome of :func:`check`: why to recalculate (or None), whom to swap with, what to avoid."""
 
     reason: str | None
     swap_with: int | None = None

@@ -82,9 +82,10 @@ class Contact:
     """Closest points of every obstacle (and wall) to each agent.
 
     Arrays have shape (n agents, k, ...): circles, then polygons, then walls;
-    ``ident`` (k,) names the obstacle of each column. ``normal`` is the unit vector from the point to the agent
-    (the outward normal ``a``); ``mu`` scales the tangential velocity
-    (``R / ||p - y||`` for circles, 1 otherwise, NOTES.md).
+    ``ident`` (k,) names the obstacle of each column. ``normal`` is the unit
+    vector from the point to the agent (the outward normal ``a``); ``mu``
+    scales the tangential velocity (``R / ||p - y||`` for circles, 1
+    otherwise, NOTES.md).
     """
 
     point: np.ndarray  # (n, k, 2)
@@ -124,7 +125,10 @@ class World:
         # Bounding circles of the polygons, for the broad phase of contacts().
         self._bound_c = np.array([v.mean(axis=0) for v in self.polygons]).reshape(-1, 2)
         self._bound_r = np.array(
-            [np.linalg.norm(v - c, axis=1).max() for v, c in zip(self.polygons, self._bound_c)]
+            [
+                np.linalg.norm(v - c, axis=1).max()
+                for v, c in zip(self.polygons, self._bound_c, strict=True)
+            ]
         )
         self.n_obstacles = len(cfg.obstacles)
         self.n_walls = 4 if cfg.walls else 0
@@ -139,7 +143,7 @@ class World:
         """Index of the obstacle containing each point (x, y arrays broadcast), or -1."""
         x, y = np.broadcast_arrays(np.asarray(x, float), np.asarray(y, float))
         which = np.full(x.shape, -1, dtype=np.intp)
-        for k, (c, r) in enumerate(zip(self.circle_centres, self.circle_radii)):
+        for k, (c, r) in enumerate(zip(self.circle_centres, self.circle_radii, strict=True)):
             which[(x - c[0]) ** 2 + (y - c[1]) ** 2 < r * r] = self._circle_ids[k]
         for k, verts in enumerate(self.polygons):
             a, b = verts, np.roll(verts, -1, axis=0)

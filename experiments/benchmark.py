@@ -1,0 +1,160 @@
+"""Speed of the discrete-event simulator against a plain time-stepped loop.
+
+Usage: python experiments/benchmark.py [--t-max-paper 120] [--t-max-large 60]
+
+The baseline is the same physics and the same decisions written as one
+tight time-stepped numpy loop with no events and no radio: every dt the
+sensor snapshot and the control law of eq. (6) for all agents; every
+sensing period each agent's disc sensing, recalculation criteria and target
+selection; every map period an instantaneous map join between agents
+within r_c (the paper's exchange). It calls the library's own functions, so
+the two differ only in how time advances and how information moves.
+
+Prints agent-steps per second, simulated seconds per wall second, and the
+ratio DES / baseline, all measured in this one run.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+
+import numpy as np
+
+import des_swarm as ds
+from des_swarm import targeting
+from des_swarm.control import Gains, tangential_velocity, u_alpha, u_beta, u_gamma
+from des_swarm.infomap import InformationMap, join_all
+from des_swarm.sensing import Sensors
+from des_swarm.world import World
+
+HERE = Path(__file__).parent
+
+
+def baseline(cfg: ds.Config) -> tuple[int, float, float]:
+    """The time-stepped loop. Returns (agent-steps, simulated s, final coverage)."""
+    world = World(cfg.world)
+    rng = np.random.default_rng(np.random.SeedSequence(cfg.sim.seed).spawn(2)[0])
+    p = world.place_agents(
+        cfg.agents.count, rng, cfg.agents.start_clearance, cfg.agents.start_separation
+    )
+    v = np.zeros_like(p)
+    n = len(p)
+    g = Gains.from_config(cfg.control)
+    sensors = Sensors(world, p, v, cfg.sensing.r_s)
+    maps = [InformationMap(world.grid) for _ in range(n)]
+    targets = p.copy()
+    chosen = np.zeros(n)
+    dt, r_s = cfg.sim.dt, cfg.sensing.r_s
+    sense_every = round(cfg.sensing.period / dt)
+    merge_every = round(cfg.comm.map_period / dt)
+    steps = round(cfg.sim.t_max / dt)
+    r_c2 = cfg.radio.range**2
+    for k in range(steps + 1):
+        t = k * dt
+        if k % sense_every == 0:
+            for i in range(n):
+                maps[i].sense_disc(p[i].copy(), r_s)
+                maps[i].occupy(sensors.obstacles(i, r_s, walls=False)[0])
+            for i in range(n):
+                nb = {
+                    j: targeting.Report(t, p[j].copy(), targets[j].copy())
+                    for j in range(n)
+                    if j != i and sensors.dist2[i, j] < r_c2
+                }
+                d = (
+                    targeting.check(
+                        p[i],
+                        targets[i],
+                        maps[i].value_at(targets[i]),
+                        t - chosen[i],
+                        nb,
+                        r_s,
+                        cfg.recalc,
+                    )
+                    if k
+                    else targeting.Decision(targeting.START)
+                )
+                if d.reason is None:
+                    continue
+                if d.swap_with is not None:
+                    targets[i] = targets[d.swap_with]
+                else:
+                    new = targeting.select(
+                        maps[i].m,
+                        world.grid,
+                        p[i],
+                        targets[i],
+                        np.array([r.p for r in nb.values()]).reshape(-1, 2),
+                        r_s,
+                        cfg.targeting,
+                        np.array(d.exclude).reshape(-1, 2),
+                        cfg.recalc.too_close_factor * r_s,
+                    )
+                    targets[i] = p[i] if new is None else new
+                chosen[i] = t
+        if k % merge_every == 0:
+            for i in range(n):
+                for j in range(i + 1, n):
+                    if sensors.dist2[i, j] < r_c2:
+                        both = join_all([maps[i].m, maps[j].m])
+                        maps[i].m[:] = both
+                        maps[j].m[:] = both
+        # eq. (6): the same control law as Simulation.control_input
+        i, j = np.nonzero(sensors.dist2 < cfg.sensing.neighbour_range**2)
+        c = sensors.contact
+        a, kk = np.nonzero(c.distance < r_s)
+        vhat = tangential_velocity(v[a], c.normal[a, kk], c.mu[a, kk])
+        u = (
+            u_alpha(p, v, i, j, g)
+            + u_beta(p, v, a, c.point[a, kk], vhat, g)
+            + u_gamma(p, v, targets, g)
+        )
+        v += u * dt
+        p += v * dt
+        sensors.refresh()
+    team = join_all([m.m for m in maps])
+    return (steps + 1) * n, steps * dt, float((team != 0).mean())
+
+
+def des(cfg: ds.Config) -> tuple[int, float, float]:
+    """The discrete-event simulator. Returns (agent-steps, simulated s, final coverage)."""
+    r = ds.run(cfg)
+    s = r.summary
+    return s["agent_steps"], s["sim_time"], s["coverage"]
+
+
+def measure(name: str, cfg: ds.Config) -> None:
+    """Time both on one scenario and print one line each plus the ratio."""
+    rates = {}
+    for label, fn in (("time-stepped", baseline), ("discrete-event", des)):
+        t0 = time.perf_counter()
+        agent_steps, sim_t, cov = fn(cfg)
+        wall = time.perf_counter() - t0
+        rates[label] = agent_steps / wall
+        print(
+            f"{name:<34} {label:<15} {agent_steps / wall:>10,.0f} agent-steps/s "
+            f"{sim_t / wall:>7.2f} sim-s/wall-s   coverage {100 * cov:5.1f} %   ({wall:.1f} s)"
+        )
+    print(
+        f"{name:<34} ratio DES / time-stepped = "
+        f"{rates['discrete-event'] / rates['time-stepped']:.2f}"
+    )
+
+
+def main() -> None:
+    """Run the two benchmark cases."""
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--t-max-paper", type=float, default=120.0)
+    ap.add_argument("--t-max-large", type=float, default=60.0)
+    args = ap.parse_args()
+    # stop_at_full off: both loops simulate the same span of time.
+    paper = ds.load(overrides={"sim.t_max": args.t_max_paper, "sim.stop_at_full": False})
+    measure(f"paper scenario, {args.t_max_paper:g} s", paper)
+    large = ds.load(HERE / "large.toml", {"sim.t_max": args.t_max_large, "sim.stop_at_full": False})
+    measure(f"20 agents, 200 x 200 m, {args.t_max_large:g} s", large)
+
+
+if __name__ == "__main__":
+    main()
