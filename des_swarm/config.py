@@ -180,7 +180,7 @@ class RadioConfig:
     loss: float = _f(0.0, "probability that a receiver loses a message", *_unit)
     queue_capacity: int = _f(
         64,
-        "messages waiting at a transmitter; more are dropped ('queue')",
+        "messages waiting for the air at a transmitter; more are dropped ('queue')",
         lambda x: x >= 1,
         "an integer >= 1",
     )

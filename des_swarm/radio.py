@@ -3,8 +3,9 @@
 A message's life, in SimPy terms:
 
 1. :meth:`Radio.send` puts it in the sender's transmit queue, a
-   ``simpy.Store`` of capacity ``radio.queue_capacity``; a full queue drops
-   it (reason ``queue``).
+   ``simpy.Store``; if ``radio.queue_capacity`` messages already wait for the
+   air, it is dropped instead (reason ``queue``): a radio drops, it never
+   blocks its agent.
 2. The radio's transmitter process takes messages one at a time (FIFO) and
    holds the air for ``size * 8 / bandwidth`` seconds: queueing behind
    earlier messages is the wait in the store.
@@ -177,8 +178,11 @@ class Radio:
         self.inbox = inbox
         self.link = link
         cfg = channel.cfg
-        self.queue = simpy.Store(self.env, capacity=cfg.queue_capacity)
+        self.capacity = cfg.queue_capacity  # enforced in send(): a full queue drops, never blocks
+        self.queue = simpy.Store(self.env)
         self._bits_per_tick = cfg.bandwidth / ticks(1.0)
+        self._finite = math.isfinite(cfg.bandwidth)
+        self._busy = False
         self._latency = ticks(cfg.latency)
         self._seq = 0
         self.env.process(self.transmitter())
@@ -196,7 +200,10 @@ class Radio:
         )
         self._seq += 1
         self.channel.sent += 1
-        if len(self.queue.items) >= self.queue.capacity:
+        # Waiting: queued messages not yet on the air (an idle transmitter takes the
+        # first at once). With infinite bandwidth nothing waits, so nothing overflows.
+        waiting = len(self.queue.items) - (0 if self._busy else min(1, len(self.queue.items)))
+        if self._finite and waiting >= self.capacity:
             for rx in self.channel.receivers(msg):
                 self.channel.drop(msg, rx, QUEUE, self.env.now)
             return None
@@ -205,14 +212,16 @@ class Radio:
 
     def airtime(self, msg: Message) -> int:
         """Ticks the message holds the air: size * 8 / bandwidth (0 for infinite bandwidth)."""
-        if math.isinf(self._bits_per_tick):
+        if not self._finite:
             return 0
         return math.ceil(msg.size * 8 / self._bits_per_tick)
 
     def transmitter(self):
         """SimPy process: transmit queued messages one after another."""
         while True:
+            self._busy = False
             msg = yield self.queue.get()
+            self._busy = True
             air = self.airtime(msg)
             if air:
                 yield self.env.timeout(air)

@@ -1,0 +1,119 @@
+"""The radio: delivery time = send + queueing + size / bandwidth + latency; range; loss; queue."""
+
+import math
+
+import numpy as np
+import pytest
+import simpy
+
+import des_swarm as ds
+from des_swarm.clock import seconds, ticks
+from des_swarm.config import RadioConfig
+from des_swarm.radio import DELIVERED, LOST, OUT_OF_RANGE, QUEUE, Channel
+
+
+def channel(positions, **radio):
+    env = simpy.Environment()
+    cfg = RadioConfig(**radio)
+    ch = Channel(env, cfg, np.array(positions, float), np.random.SeedSequence(0))
+    inboxes = [simpy.Store(env) for _ in positions]
+    radios = [ch.attach(i, box) for i, box in enumerate(inboxes)]
+    return env, ch, radios, inboxes
+
+
+def test_delivery_time_is_queue_plus_airtime_plus_latency():
+    env, ch, radios, _ = channel([[0, 0], [10, 0]], bandwidth=8000.0, latency=0.05, header_bytes=0)
+    radios[0].send("beacon", b"x" * 100, dest=1)  # 100 bytes = 0.1 s at 8000 bit/s
+    radios[0].send("beacon", b"y" * 50, dest=1)  # waits for the first: 0.1 + 0.05
+    env.run(until=ticks(2.0))
+    first, second = ch.records
+    assert first.outcome == DELIVERED and second.outcome == DELIVERED
+    assert first.t_end == pytest.approx(0.1 + 0.05)
+    assert second.t_end == pytest.approx(0.1 + 0.05 + 0.05)
+    assert second.latency == pytest.approx(0.2)
+    assert ch.bytes_sent == 150
+
+
+def test_ideal_radio_delivers_in_the_same_instant():
+    env, ch, radios, inboxes = channel([[0, 0], [10, 0], [20, 0]])
+    env.run(until=ticks(0.5))
+    radios[1].send("beacon", b"hello")
+    env.run(until=ticks(0.5) + 1)
+    assert [r.t_end for r in ch.records] == [0.5, 0.5]
+    assert all(len(box.items) == 1 for k, box in enumerate(inboxes) if k != 1)
+
+
+def test_out_of_range_at_delivery_gets_nothing():
+    env, ch, radios, inboxes = channel([[0, 0], [10, 0]], range=15.0, latency=1.0)
+    radios[0].send("beacon", b"p", dest=1)
+    env.run(until=ticks(0.5))
+    ch.positions[1] = [30.0, 0.0]  # the receiver leaves the range while the message flies
+    env.run(until=ticks(2.0))
+    (rec,) = ch.records
+    assert rec.reason == OUT_OF_RANGE and not inboxes[1].items
+
+
+def test_full_queue_drops_with_reason_queue():
+    env, ch, radios, _ = channel([[0, 0], [1, 0]], bandwidth=80.0, queue_capacity=2)
+    env.run(until=1)  # the transmitter is waiting for work
+    for _ in range(5):  # one on the air, two waiting, two dropped
+        radios[0].send("map", b"z" * 10, dest=1)
+    env.run(until=ticks(60.0))
+    reasons = [r.reason for r in ch.records]
+    assert reasons.count(QUEUE) == 2 and reasons.count("") == 3
+
+
+def test_loss_rate_matches_the_setting():
+    env, ch, radios, _ = channel([[0, 0]] + [[1, 0]] * 9, loss=0.3)
+    for _ in range(300):
+        radios[0].send("beacon", b"b")
+    env.run(until=1)
+    lost = sum(r.reason == LOST for r in ch.records)
+    n = len(ch.records)
+    assert n == 2700
+    assert abs(lost / n - 0.3) < 4 * math.sqrt(0.3 * 0.7 / n)
+
+
+def run(**over):
+    return ds.run(ds.load(overrides={"sim.t_max": 8.0, **over}), seed=2)
+
+
+def test_no_range_no_delivery():
+    r = run(**{"radio.range": 0.0})
+    m = ds.messages_frame(r)
+    assert r.summary["messages_sent"] > 0 and r.summary["messages_delivered"] == 0
+    assert set(m.reason) == {OUT_OF_RANGE}
+
+
+def test_degraded_radio_in_a_run():
+    bw, lat = 10_000.0, 0.05
+    r = run(**{"radio.loss": 0.5, "radio.bandwidth": bw, "radio.latency": lat})
+    m = ds.messages_frame(r)
+    d = m[m.outcome == DELIVERED]
+    assert (d.latency >= d["size"] * 8 / bw + lat - 1e-6).all()
+    inrange = m[m.reason.isin(["", LOST])]
+    share = (inrange.reason == LOST).mean()
+    assert abs(share - 0.5) < 4 * math.sqrt(0.25 / len(inrange))
+
+
+def test_map_messages_are_sized_by_their_content():
+    r = run()
+    m = ds.messages_frame(r)
+    maps = m[m.kind == "map"].drop_duplicates(["sender", "seq"])
+    beacons = m[m.kind == "beacon"].drop_duplicates(["sender", "seq"])
+    assert beacons["size"].nunique() == 1  # 16-byte header + 24-byte payload
+    assert beacons["size"].iloc[0] == 40
+    assert maps["size"].nunique() > 5  # deltas vary with what is new
+    full = run(**{"comm.map_policy": "full"})
+    fm = ds.messages_frame(full)
+    full_maps = fm[fm.kind == "map"].drop_duplicates(["sender", "seq"])
+    assert full_maps["size"].mean() > maps["size"].mean()
+
+
+def test_every_receiver_is_accounted_for():
+    r = run(**{"radio.loss": 0.2, "radio.range": 30.0})
+    m = ds.messages_frame(r)
+    assert len(m) == r.summary["messages_delivered"] + r.summary["messages_dropped"]
+    per_msg = m.groupby(["kind", "sender", "seq"]).size()
+    assert set(per_msg[per_msg.index.get_level_values("kind") == "beacon"]) == {2}
+    assert seconds(1) > 0
