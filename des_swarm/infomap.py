@@ -19,21 +19,25 @@ OCCUPIED = -1
 
 
 def rank(m: np.ndarray) -> np.ndarray:
-    """Position of each value in the lattice order: 0 unidentified, 1 identified, 2 occupied."""
-    return np.remainder(m, 3)
+    """The lattice order as unsigned bytes: 0 unidentified < 1 identified < 255 occupied.
+
+    Reinterpreting the int8 values -1, 0, 1 as uint8 gives 255, 0, 1, which is
+    exactly the order: a view, no copy, and the join is a plain maximum.
+    """
+    return np.asarray(m, dtype=np.int8).view(np.uint8)
 
 
 def join(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Cell-wise lattice join of two maps (or map regions)."""
-    return np.where(rank(a) >= rank(b), a, b).astype(np.int8, copy=False)
+    return np.maximum(rank(a), rank(b)).view(np.int8)
 
 
 def join_all(maps: list[np.ndarray]) -> np.ndarray:
     """Join of several maps: the team's collective map."""
-    r = rank(maps[0]).astype(np.int8)
+    r = rank(maps[0]).copy()
     for m in maps[1:]:
         np.maximum(r, rank(m), out=r)
-    return np.where(r == 2, OCCUPIED, r).astype(np.int8)
+    return r.view(np.int8)
 
 
 def newer(mine: np.ndarray, theirs: np.ndarray) -> np.ndarray:

@@ -62,7 +62,7 @@ def test_physics_is_safe_and_coverage_monotone(seed):
     assert s["min_agent_distance"] > 6.0  # no collision; d_a = 12
     assert s["max_outside_area"] <= 0.0  # walls keep the agents in the area
     cov = [row["coverage"] for row in r.timeseries]
-    assert all(b >= a for a, b in zip(cov, cov[1:]))
+    assert (np.diff(cov) >= 0).all()
     assert cov[-1] > 0.6
 
 
