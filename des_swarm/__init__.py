@@ -13,6 +13,7 @@ The Python API, for notebooks::
 
 from .config import Config, ConfigError, load
 from .output import (
+    events_frame,
     messages_frame,
     summary_frame,
     targets_frame,
@@ -27,6 +28,7 @@ __all__ = [
     "ConfigError",
     "Result",
     "Simulation",
+    "events_frame",
     "load",
     "messages_frame",
     "run",

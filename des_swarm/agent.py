@@ -25,6 +25,7 @@ j's ``receive`` joins them into M_j (:meth:`InformationMap.merge`).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -32,12 +33,45 @@ import numpy as np
 import simpy
 
 from . import targeting
+from .circumnavigation import TRACK, Circumnavigator
+from .circumnavigation import Params as NavParams
 from .clock import CONTROL, DECIDE, SEND, SENSE, at_phase, seconds, ticks, until_next
-from .infomap import InformationMap, join, newer
-from .messages import BEACON, MAP, decode_beacon, decode_map, encode_beacon, encode_map
+from .infomap import OCCUPIED, InformationMap, join, newer
+from .messages import (
+    BEACON,
+    MAP,
+    SHAPE,
+    decode_beacon,
+    decode_map,
+    decode_shape,
+    encode_beacon,
+    encode_map,
+    encode_shape,
+)
+from .recognition import (
+    Circle,
+    ObstacleRecognizer,
+    Polygon,
+    RecognitionParams,
+    circle_cells,
+    polygon_cells,
+    polygon_vertex_cells,
+)
+from .world import WALL
 
 if TYPE_CHECKING:
     from .simulation import Simulation
+
+
+@dataclass(frozen=True, slots=True)
+class EventRecord:
+    """One row of events.csv: circumnavigation modes, recognitions, received shapes."""
+
+    t: float
+    agent: int
+    kind: str
+    obstacle: int | None
+    detail: str
 
 
 @dataclass(frozen=True, slots=True)
@@ -70,7 +104,30 @@ class Agent:
         self.peer_view: dict[int, np.ndarray] = {}  # what each peer is known to have
         self._last_full: dict[int, int] = {}
         self.targets: list[TargetRecord] = []
+        self.events: list[EventRecord] = []
         self.sensed_cells = 0  # cells this agent itself identified first (metrics)
+        cn = cfg.circumnavigation
+        self.nav = (
+            Circumnavigator(
+                NavParams(
+                    cn.d_tan, math.radians(cn.delta_deg), math.radians(cn.omega_deg), cn.reach
+                )
+            )
+            if cn.enabled
+            else None
+        )
+        rc = cfg.recognition
+        self._recognition = RecognitionParams(
+            straight_tol_deg=rc.straight_tol_deg,
+            curve_min_turn_deg=rc.curve_min_turn_deg,
+            circle_min_rotation_deg=rc.circle_min_rotation_deg,
+            max_step=rc.max_step,
+        )
+        self.recognizers: dict[int, ObstacleRecognizer] = {}
+        self._following: int | None = None  # obstacle whose point chain is being fed
+        self._irregular: set[int] = set()
+        self.shapes: dict[int, Circle | Polygon] = {}  # recognised, by obstacle id
+        self.filled = np.zeros(sim.world.grid.shape, dtype=bool)  # cells this agent filled
         for proc in (self.sensing, self.controller, self.beacons, self.map_exchange, self.receive):
             self.env.process(proc())
 
@@ -99,11 +156,62 @@ class Agent:
         while True:
             p = self.p.copy()
             self.sensed_cells += self.map.sense_disc(p, r_s)
-            points, _, _, _ = sensors.obstacles(self.i, r_s, walls=False)
+            points, _, _, ids = sensors.obstacles(self.i, r_s, walls=False)
             self.map.occupy(points)
+            if self.cfg.recognition.enabled:
+                self.recognise(points, ids)
             yield at_phase(self.env, DECIDE)
             self.decide()
             yield until_next(self.env, period, SENSE)
+
+    # -- obstacle recognition (Sec. 4.3) -------------------------------------------------------
+    def recognise(self, points: np.ndarray, ids: np.ndarray) -> None:
+        """Feed the points of the obstacle being circumnavigated to its recognizer; fill on success.
+
+        "During circumnavigation, all sensed points are stored" (Sec. 4.3): only
+        while the navigation mode is FOLLOW or ROUND, and only the points of that
+        obstacle. When the agent leaves, the point chain is broken but the memory
+        kept (Remark 1), so a later visit continues the same recognition.
+        """
+        nav = self.nav
+        k = nav.obstacle if nav is not None and nav.mode != TRACK else None
+        if self._following is not None and self._following != k:
+            self.recognizers[self._following].interrupt()
+        self._following = k
+        if k is None:
+            return
+        if k in self.shapes:
+            self._fill(k)  # the paper's polygon fill grows as the ring of occupied cells closes
+            return
+        rec = self.recognizers.setdefault(k, ObstacleRecognizer(self._recognition))
+        for point in points[ids == k]:
+            shape = rec.add(point)
+            if shape is not None:
+                self.shapes[k] = shape
+                cells = self._fill(k)
+                self._event("recognised", k, f"{type(shape).__name__.lower()} {cells} cells")
+                if self.cfg.recognition.share_shapes:
+                    self.radio.send(SHAPE, encode_shape(k, shape))
+        if rec.kind == "irregular" and k not in self._irregular:
+            self._irregular.add(k)
+            self._event("irregular", k, "not recognised (Remark 2)")
+
+    def _fill(self, k: int, shared: bool = False) -> int:
+        """Mark the inside of recognised obstacle ``k`` occupied; returns the cells newly marked."""
+        grid = self.sim.world.grid
+        shape = self.shapes[k]
+        if isinstance(shape, Circle):
+            mask = circle_cells(grid.xc, grid.yc, shape, margin=shape.tol)
+        elif self.cfg.recognition.polygon_fill == "vertices" or shared:
+            mask = polygon_vertex_cells(grid.xc, grid.yc, shape)
+        else:
+            mask = polygon_cells(self.map.m == OCCUPIED, grid.xc, grid.yc, shape)
+        mask &= self.map.m != OCCUPIED
+        self.filled |= mask
+        return self.map.occupy_mask(mask)
+
+    def _event(self, kind: str, obstacle: int | None, detail: str = "") -> None:
+        self.events.append(EventRecord(seconds(self.env.now), self.i, kind, obstacle, detail))
 
     def decide(self) -> None:
         """Check the recalculation criteria and, if one fires, choose a new target."""
@@ -154,18 +262,38 @@ class Agent:
             TargetRecord(seconds(self.env.now), self.i, reason, float(target[0]), float(target[1]))
         )
 
-    # -- navigation (Sec. 4.1; circumnavigation, Sec. 4.4, slots in here) ---------------------
+    # -- navigation (Sec. 4.1, 4.4) ----------------------------------------------------------
     def controller(self):
-        """SimPy process: set the reference point that u_gamma tracks (eq. 13).
+        """SimPy process: choose what u_gamma tracks: the target (eq. 13) or p_tt (eqs. 19-22).
 
-        The force laws themselves (eqs. 9-13) are evaluated for all agents at
-        once in the physics step (:meth:`Simulation.physics`), each row from
-        that agent's own measurements and this reference.
+        The force laws themselves (eqs. 9-13, 21) are evaluated for all agents at
+        once in the physics step (:meth:`Simulation.control_input`), each row from
+        that agent's own measurements and the reference set here.
         """
         period = ticks(self.cfg.sim.control_period)
+        sim, i, nav = self.sim, self.i, self.nav
+        obstacles = sim.world.ident != WALL
+        columns = np.flatnonzero(obstacles)
         yield at_phase(self.env, CONTROL)
         while True:
-            self.sim.ref[self.i] = self.target if self.target is not None else self.p
+            target = self.target if self.target is not None else self.p
+            if nav is not None and len(columns):
+                c = sim.sensors.contact
+                k = columns[int(np.argmin(c.distance[i, columns]))]
+                event = nav.step(
+                    self.p,
+                    self.v,
+                    target,
+                    c.point[i, k],
+                    float(c.distance[i, k]),
+                    int(c.ident[k]),
+                )
+                if event is not None:
+                    self._event(f"circumnavigation_{event}", nav.obstacle)
+                sim.tangential[i] = nav.active
+                sim.ref[i] = nav.p_tt if nav.active else target
+            else:
+                sim.ref[i] = target
             yield until_next(self.env, period, CONTROL)
 
     # -- radio ----------------------------------------------------------------------------------
@@ -225,6 +353,12 @@ class Agent:
                 old = self.neighbours.get(msg.sender)
                 if old is None or old.t <= t:
                     self.neighbours[msg.sender] = targeting.Report(t, p, target)
+            elif msg.kind == SHAPE:
+                k, shape = decode_shape(msg.payload)
+                if k not in self.shapes:
+                    self.shapes[k] = shape
+                    self._fill(k, shared=True)
+                    self._event("shape_received", k, f"from agent {msg.sender}")
             elif msg.kind == MAP:
                 rows, region = decode_map(msg.payload)
                 self.map.merge(region, rows)

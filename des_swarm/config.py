@@ -164,10 +164,47 @@ class RecalcConfig:
 
 
 @dataclass(frozen=True)
-class RecognitionConfig:
-    """Obstacle recognition and circumnavigation, Sec. 4.3-4.4 (next issue)."""
+class CircumnavigationConfig:
+    """Tangential circumnavigation, Sec. 4.4 and Table 1."""
 
-    enabled: bool = _f(False, "recognise obstacles and circumnavigate them (Sec. 4.3-4.4)")
+    enabled: bool = _f(True, "follow obstacle surfaces within d_tan (eqs. 19-23)")
+    d_tan: float = _f(7.0, "activation distance d_tan (m), r_s > d_tan > d_o", *_pos)
+    delta_deg: float = _f(20.0, "rotation delta at an extremity (deg), eq. 22", *_pos)
+    omega_deg: float = _f(10.0, "tolerance omega for leaving (deg), eq. 23", *_pos)
+    c_n: float = _f(4.0, "strength c_n of the tangential pull, eq. 21", *_pos)
+    reach: float = _f(0.7, "distance at which a temporary target counts as reached (m)", *_pos)
+
+
+@dataclass(frozen=True)
+class RecognitionConfig:
+    """Obstacle recognition, Sec. 4.3 and Appendix A."""
+
+    enabled: bool = _f(True, "recognise circles and polygons and fill their insides (Sec. 4.3)")
+    polygon_fill: str = _f(
+        "paper",
+        "'paper': cells enclosed by occupied cells in x and y (step 6); "
+        "'vertices': cells inside the vertex polygon",
+        lambda x: x in ("paper", "vertices"),
+        "'paper' or 'vertices'",
+    )
+    circle_min_rotation_deg: float = _f(
+        360.0,
+        "tangent rotation (deg) before a circle is accepted; 0 = the paper's three quadrant "
+        "transitions alone",
+        *_nonneg,
+    )
+    straight_tol_deg: float = _f(
+        0.5, "difference vectors closer than this are one side (deg)", *_pos
+    )
+    curve_min_turn_deg: float = _f(
+        0.02, "a turn above this between difference vectors counts as curving (deg)", *_pos
+    )
+    max_step: float = _f(
+        math.inf,
+        "a jump of the closest point longer than this (m) marks a non-convex obstacle",
+        *_pos,
+    )
+    share_shapes: bool = _f(False, "also broadcast a recognised shape as a compact 'shape' message")
 
 
 @dataclass(frozen=True)
@@ -227,6 +264,7 @@ class Config:
     control: ControlConfig = field(default_factory=ControlConfig)
     targeting: TargetingConfig = field(default_factory=TargetingConfig)
     recalc: RecalcConfig = field(default_factory=RecalcConfig)
+    circumnavigation: CircumnavigationConfig = field(default_factory=CircumnavigationConfig)
     recognition: RecognitionConfig = field(default_factory=RecognitionConfig)
     radio: RadioConfig = field(default_factory=RadioConfig)
     comm: CommConfig = field(default_factory=CommConfig)
@@ -368,6 +406,12 @@ def _check_cross_fields(cfg: Config) -> None:
         raise ConfigError(
             f"sim.control_period = {cfg.sim.control_period} is not a multiple of sim.dt = "
             f"{cfg.sim.dt}; allowed: k * dt with k >= 1"
+        )
+    cn = cfg.circumnavigation
+    if cn.enabled and not cfg.control.d_o < cn.d_tan < cfg.sensing.r_s:
+        raise ConfigError(
+            f"circumnavigation.d_tan = {cn.d_tan} must lie between control.d_o = "
+            f"{cfg.control.d_o} and sensing.r_s = {cfg.sensing.r_s} (Sec. 4.4: r_s > d_tan > d_o)"
         )
     if cfg.agents.start is not None and len(cfg.agents.start) != cfg.agents.count:
         raise ConfigError(

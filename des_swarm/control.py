@@ -153,6 +153,18 @@ def u_gamma(p: np.ndarray, v: np.ndarray, target: np.ndarray, g: Gains) -> np.nd
     return bounded(-g.c1_gamma * (p - target) - g.c2_gamma * v, g.u_max)
 
 
+def u_gamma_tangential(
+    p: np.ndarray, v: np.ndarray, p_tt: np.ndarray, c_n: float, g: Gains
+) -> np.ndarray:
+    """Navigation towards temporary targets, eq. (21): a pull of constant strength c_n.
+
+    ``-c_1 c_n (p - p_tt) / ||p - p_tt|| - c_2 v``, bounded by ``|u_max|`` as eq. (13).
+    """
+    d = p - p_tt
+    norm = np.maximum(np.hypot(d[:, 0], d[:, 1]), 1e-12)[:, None]
+    return bounded(-g.c1_gamma * c_n * d / norm - g.c2_gamma * v, g.u_max)
+
+
 def tangential_velocity(v: np.ndarray, normal: np.ndarray, mu: np.ndarray) -> np.ndarray:
     """``v_hat = mu (I - a a^T) v``: velocities projected on obstacle tangents (NOTES.md).
 

@@ -1,6 +1,6 @@
 """What travels over the radio, and its byte encoding.
 
-Two kinds of message, both encoded to real bytes so that their size (and so
+Three kinds of message, all encoded to real bytes so that their size (and so
 their air time on a finite-bandwidth radio) is what an implementation on a
 robot would send:
 
@@ -8,7 +8,9 @@ robot would send:
   teammates' target selection (eq. 16) and recalculation criteria;
 * ``map``: a region of rows of the sender's information map, holding only
   the cells the receiver is not known to have (a delta) or all known cells.
-  Two bit-planes (identified, occupied), ``numpy.packbits`` and zlib.
+  Two bit-planes (identified, occupied), ``numpy.packbits`` and zlib;
+* ``shape`` (optional, ``recognition.share_shapes``): a recognised obstacle,
+  a circle in 14 bytes, a polygon in 3 + 8 per vertex.
 
 Extension point: a new kind needs an ``encode_*``/``decode_*`` pair here and
 a branch in :meth:`des_swarm.agent.Agent.receive`.
@@ -23,12 +25,15 @@ from dataclasses import dataclass
 import numpy as np
 
 from .infomap import IDENTIFIED, OCCUPIED
+from .recognition import Circle, Polygon
 
 BEACON = "beacon"
 MAP = "map"
+SHAPE = "shape"
 
 _BEACON = struct.Struct("<dffff")  # time (s), p_x, p_y, target_x, target_y
 _MAP_HEADER = struct.Struct("<HHH")  # first row, number of rows, number of columns
+_SHAPE_HEADER = struct.Struct("<HB")  # obstacle id, number of vertices (0: a circle)
 
 
 @dataclass(frozen=True, slots=True)
@@ -81,3 +86,24 @@ def decode_map(payload: bytes) -> tuple[slice, np.ndarray]:
     region[planes[0]] = IDENTIFIED
     region[planes[1]] = OCCUPIED
     return slice(r0, r0 + rows), region
+
+
+def encode_shape(obstacle: int, shape: Circle | Polygon) -> bytes:
+    """A recognised obstacle: a circle is three float32 (centre, radius), a polygon its vertices."""
+    if isinstance(shape, Circle):
+        # The fill margin travels inside the radius, so the receiver's fill is as safe.
+        c = (*shape.center, shape.radius - shape.tol)
+        return _SHAPE_HEADER.pack(obstacle, 0) + struct.pack("<3f", *c)
+    flat = [x for v in shape.vertices for x in v]
+    return _SHAPE_HEADER.pack(obstacle, len(shape.vertices)) + struct.pack(f"<{len(flat)}f", *flat)
+
+
+def decode_shape(payload: bytes) -> tuple[int, Circle | Polygon]:
+    """Inverse of :func:`encode_shape`."""
+    k, nv = _SHAPE_HEADER.unpack_from(payload)
+    body = payload[_SHAPE_HEADER.size :]
+    if nv == 0:
+        x, y, r = struct.unpack("<3f", body)
+        return k, Circle((x, y), r)
+    flat = struct.unpack(f"<{2 * nv}f", body)
+    return k, Polygon(tuple(zip(flat[::2], flat[1::2], strict=True)))

@@ -57,6 +57,14 @@ def targets_frame(result: Result) -> pd.DataFrame:
     )
 
 
+def events_frame(result: Result) -> pd.DataFrame:
+    """Circumnavigation starts and ends, recognitions, received shapes: t, agent, kind, obstacle."""
+    return pd.DataFrame.from_records(
+        [dataclasses.astuple(e) for e in result.events],
+        columns=["t", "agent", "kind", "obstacle", "detail"],
+    )
+
+
 def tracks_frame(result: Result) -> pd.DataFrame:
     """Agent positions at every sample: columns t, agent, x, y."""
     t, p = result.track_t, result.track_p
@@ -88,6 +96,7 @@ def write_run(result: Result, out: str | Path, figures: bool = True) -> Path:
     atomic_write(out / "timeseries.csv", _csv(timeseries_frame(result)))
     atomic_write(out / "messages.csv", _csv(messages_frame(result)))
     atomic_write(out / "targets.csv", _csv(targets_frame(result)))
+    atomic_write(out / "events.csv", _csv(events_frame(result)))
     atomic_write(out / "tracks.csv", _csv(tracks_frame(result)))
     atomic_write(out / "maps.npz", lambda f: np.savez_compressed(f, **result.maps), binary=True)
     if figures:

@@ -17,10 +17,17 @@ from typing import Any
 import numpy as np
 import simpy
 
-from .agent import Agent, TargetRecord
+from .agent import Agent, EventRecord, TargetRecord
 from .clock import END, PHYSICS, PhasedTimeout, at_phase, seconds, ticks, until_next
 from .config import Config
-from .control import Gains, tangential_velocity, u_alpha, u_beta, u_gamma
+from .control import (
+    Gains,
+    tangential_velocity,
+    u_alpha,
+    u_beta,
+    u_gamma,
+    u_gamma_tangential,
+)
 from .metrics import COVERAGE_LEVELS, Recorder
 from .radio import Channel, MessageRecord
 from .sensing import Sensors
@@ -36,6 +43,7 @@ class Result:
     timeseries: list[dict[str, Any]]
     messages: list[MessageRecord]
     targets: list[TargetRecord]
+    events: list[EventRecord]
     track_t: np.ndarray  # (T,)
     track_p: np.ndarray  # (T, n, 2)
     maps: dict[str, np.ndarray] = field(default_factory=dict)
@@ -72,6 +80,7 @@ class Simulation:
         self.p = starts.copy()  # positions, updated in place by the physics
         self.v = np.zeros_like(self.p)  # v_i(0) = 0 (Sec. 5)
         self.ref = self.p.copy()  # the point each agent's u_gamma tracks (set by its controller)
+        self.tangential = np.zeros(len(self.p), dtype=bool)  # True: eq. (21) towards ref
         self.sensors = Sensors(self.world, self.p, self.v, cfg.sensing.r_s)
         self.gains = Gains.from_config(cfg.control)
         self.centres = self.world.grid.centres()
@@ -93,11 +102,11 @@ class Simulation:
         c = s.contact
         a, k = np.nonzero(c.distance < self.cfg.sensing.r_s)
         vhat = tangential_velocity(v[a], c.normal[a, k], c.mu[a, k])
-        return (
-            u_alpha(p, v, i, j, g)
-            + u_beta(p, v, a, c.point[a, k], vhat, g)
-            + u_gamma(p, v, self.ref, g)
-        )
+        nav = u_gamma(p, v, self.ref, g)
+        if self.tangential.any():
+            t = self.tangential
+            nav[t] = u_gamma_tangential(p[t], v[t], self.ref[t], self.cfg.circumnavigation.c_n, g)
+        return u_alpha(p, v, i, j, g) + u_beta(p, v, a, c.point[a, k], vhat, g) + nav
 
     def physics(self):
         """SimPy process: integrate eq. (6) for all agents every dt (semi-implicit Euler)."""
@@ -166,6 +175,7 @@ class Simulation:
             "agent_steps": self.steps * self.n,
             "target_changes": sum(len(a.targets) for a in self.agents),
         }
+        summary |= self._identification(rec.team)
         maps = {"team": rec.team, "truth": self.world.truth}
         maps |= {f"agent_{a.i}": a.map.m.copy() for a in self.agents}
         return Result(
@@ -176,10 +186,38 @@ class Simulation:
             targets=sorted(
                 (r for a in self.agents for r in a.targets), key=lambda r: (r.t, r.agent)
             ),
+            events=sorted((e for a in self.agents for e in a.events), key=lambda e: (e.t, e.agent)),
             track_t=np.array(rec.track_t),
             track_p=np.array(rec.track_p).reshape(-1, self.n, 2),
             maps=maps,
         )
+
+    def _identification(self, team: np.ndarray) -> dict[str, Any]:
+        """How well the team identified the obstacles' insides (Sec. 4.3).
+
+        ``fill_precision``: share of the cells filled by recognition whose centre
+        lies inside an obstacle (1.0 means no fill ever marked a free cell);
+        per obstacle k, ``obstacle_k_recall``: share of its inside cells the team
+        marks occupied, ``obstacle_k_known``: share it knows at all, and
+        ``obstacle_k_recognised_at``: first recognition by any agent (s).
+        """
+        which = self.world.obstacle_cells()
+        filled = np.logical_or.reduce([a.filled for a in self.agents])
+        out: dict[str, Any] = {
+            "fill_cells": int(filled.sum()),
+            "fill_precision": float((which[filled] >= 0).mean()) if filled.any() else None,
+            "fill_false_cells": int((which[filled] < 0).sum()),
+        }
+        recognised = [e for a in self.agents for e in a.events if e.kind == "recognised"]
+        for k in range(self.world.n_obstacles):
+            inside = which == k
+            times = [e.t for e in recognised if e.obstacle == k]
+            out[f"obstacle_{k}_recall"] = (
+                float((team[inside] == -1).mean()) if inside.any() else None
+            )
+            out[f"obstacle_{k}_known"] = float((team[inside] != 0).mean()) if inside.any() else None
+            out[f"obstacle_{k}_recognised_at"] = min(times) if times else None
+        return out
 
 
 def _finite(x: float) -> float | None:

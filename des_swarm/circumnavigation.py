@@ -1,0 +1,150 @@
+"""Tangential circumnavigation of obstacles, paper Sec. 4.4 (eqs. 19-23).
+
+One :class:`Circumnavigator` per agent holds its navigation mode:
+
+* ``TRACK``: no obstacle within d_tan; u_gamma tracks the target (eq. 13).
+* ``FOLLOW``: an obstacle point is within d_tan; the target vector is rotated
+  by gamma (eq. 19) into the temporary target p_tt (eq. 20), so the obstacle
+  stays abeam, and u_gamma pulls towards it with constant strength (eq. 21).
+* ``ROUND``: the obstacle fell out of d_tan (an extremity, e.g. a corner):
+  p_tt is the last sensed point p_e plus d_tan times the agent's direction
+  from it, rotated by delta (eq. 22), renewed whenever the agent comes within
+  ``reach`` (0.7 m) of it. The agent leaves the obstacle once its motion
+  points at the target within omega (eq. 23), and follows again (eq. 20) as
+  soon as a point is within d_tan.
+
+Angles follow Fig. 5: alpha is the angle from the agent's heading (its
+velocity) to the target, beta the angle from the heading to the closest
+obstacle point. The paper evaluates the sign of beta at every step; we fix
+the turning sense at activation (the sign of beta then), so an agent that
+meets an obstacle head-on does not chatter between the two senses.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+TRACK = "track"
+FOLLOW = "follow"
+ROUND = "round"
+
+
+@dataclass(frozen=True)
+class Params:
+    """Table 1's circumnavigation parameters."""
+
+    d_tan: float = 7.0
+    delta: float = math.radians(20.0)
+    omega: float = math.radians(10.0)
+    reach: float = 0.7
+
+
+def _angle(a: np.ndarray, b: np.ndarray) -> float:
+    """Signed angle from vector ``a`` to vector ``b`` (radians, in (-pi, pi])."""
+    return math.atan2(a[0] * b[1] - a[1] * b[0], a[0] * b[0] + a[1] * b[1])
+
+
+def _rotate(x: np.ndarray, angle: float) -> np.ndarray:
+    c, s = math.cos(angle), math.sin(angle)
+    return np.array([c * x[0] - s * x[1], s * x[0] + c * x[1]])
+
+
+def rotation_angle(alpha: float, beta: float, sense: int) -> float:
+    """Rotation angle gamma, eq. (19): ``beta - alpha -+ 90 deg`` (sense +1 for beta >= 0)."""
+    return beta - alpha - math.pi / 2 if sense > 0 else beta - alpha + math.pi / 2
+
+
+def follow_target(p: np.ndarray, target: np.ndarray, gamma: float) -> np.ndarray:
+    """Temporary target of surface following, eq. (20): the target vector rotated by gamma."""
+    return p + _rotate(target - p, gamma)
+
+
+def round_target(
+    p: np.ndarray, p_e: np.ndarray, d_tan: float, delta: float, sense: int
+) -> np.ndarray:
+    """Temporary target at an obstacle's extremity, eq. (22).
+
+    ``p_e + d_tan R(+-delta) n_ie`` with ``n_ie`` the unit vector from p_e to the agent;
+    the rotation turns with the sense of the circumnavigation.
+    """
+    n_ie = p - p_e
+    norm = math.hypot(n_ie[0], n_ie[1])
+    n_ie = n_ie / norm if norm > 1e-12 else n_ie
+    return p_e + d_tan * _rotate(n_ie, delta if sense > 0 else -delta)
+
+
+class Circumnavigator:
+    """One agent's navigation mode and temporary target (Sec. 4.4)."""
+
+    def __init__(self, params: Params):
+        self.params = params
+        self.mode = TRACK
+        self.obstacle: int | None = None
+        self.sense = 1
+        self.p_e: np.ndarray | None = None
+        self.p_tt: np.ndarray | None = None
+
+    def step(
+        self,
+        p: np.ndarray,
+        v: np.ndarray,
+        target: np.ndarray,
+        point: np.ndarray | None,
+        distance: float,
+        obstacle: int | None,
+    ) -> str | None:
+        """Update the mode from one measurement; returns the transition made, if any.
+
+        Args:
+            p: The agent's position.
+            v: Its velocity (the heading of Fig. 5).
+            target: Its target p_i^t.
+            point: Closest point of the nearest obstacle (walls excluded), or None.
+            distance: Distance to that point.
+            obstacle: Its obstacle id.
+
+        Returns:
+            ``"start"``, ``"round"``, ``"follow"``, ``"leave"`` or ``None``.
+        """
+        prm = self.params
+        to_target = target - p
+        speed = math.hypot(v[0], v[1])
+        heading = v if speed > 1e-9 else to_target
+        if math.hypot(to_target[0], to_target[1]) < 1e-9:
+            heading_alpha = 0.0
+        else:
+            heading_alpha = _angle(heading, to_target)
+        near = point is not None and distance < prm.d_tan
+        event = None
+        if near:
+            beta = _angle(heading, point - p)
+            if self.mode == TRACK or obstacle != self.obstacle:
+                event = "start" if self.mode == TRACK else "follow"
+                self.sense = 1 if beta >= 0 else -1
+                self.obstacle = obstacle
+            elif self.mode == ROUND:
+                event = "follow"
+            self.mode = FOLLOW
+            self.p_e = point.copy()
+            gamma = rotation_angle(heading_alpha, beta, self.sense)
+            self.p_tt = follow_target(p, target, gamma)
+        elif self.mode == FOLLOW:
+            self.mode = ROUND
+            event = "round"
+            self.p_tt = round_target(p, self.p_e, prm.d_tan, prm.delta, self.sense)
+        elif self.mode == ROUND:
+            if abs(heading_alpha) <= prm.omega:  # eq. (23): leave the extremity
+                self.mode = TRACK
+                event = "leave"
+                self.p_tt = None
+            elif math.hypot(*(self.p_tt - p)) < prm.reach:
+                self.p_tt = round_target(p, self.p_e, prm.d_tan, prm.delta, self.sense)
+        return event
+
+    @property
+    def active(self) -> bool:
+        """Whether u_gamma follows a temporary target (eq. 21) rather than the target (eq. 13)."""
+        return self.mode != TRACK and self.p_tt is not None
