@@ -67,7 +67,7 @@ def test_physics_is_safe_and_coverage_monotone(seed):
 
 
 def test_without_recognition_the_insides_stay_unidentified():
-    r = ds.run(short(60.0), seed=0)
+    r = ds.run(short(60.0, **{"recognition.enabled": False}), seed=0)
     world = ds.Simulation(r.config).world
     inside = world.truth == -1
     # Deep inside (farther than r_s - d_o from the boundary): unreachable for the disc sensor.

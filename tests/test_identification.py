@@ -1,0 +1,66 @@
+"""The paper's claims: full identification with recognition (Fig. 7), a plateau without (Fig. 6)."""
+
+import numpy as np
+import pytest
+
+import des_swarm as ds
+from des_swarm.circumnavigation import FOLLOW, ROUND, TRACK, Circumnavigator, Params
+from des_swarm.circumnavigation import rotation_angle, round_target
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_recognition_identifies_every_cell(seed):
+    r = ds.run(ds.load(overrides={"sim.t_max": 200.0}), seed=seed)
+    s = r.summary
+    assert s["completed"] and s["coverage"] == 1.0
+    assert s["fill_precision"] == 1.0 and s["fill_false_cells"] == 0
+    assert s["obstacle_0_recognised_at"] is not None and s["obstacle_1_recognised_at"] is not None
+    assert s["min_obstacle_distance"] > 2.0 and s["min_agent_distance"] > 6.0
+
+
+def test_without_recognition_coverage_levels_off_below_full():
+    r = ds.run(ds.load(overrides={"sim.t_max": 90.0, "recognition.enabled": False}), seed=0)
+    cov = np.array([row["coverage"] for row in r.timeseries])
+    t = np.array([row["t"] for row in r.timeseries])
+    assert cov[-1] < 0.99
+    late = cov[t >= 60.0]
+    assert late.max() - late.min() < 0.01  # a plateau: less than 1 % gained in the last 30 s
+    assert r.summary["fill_cells"] == 0
+
+
+def test_circumnavigation_keeps_the_obstacle_abeam():
+    # eq. (19)-(20): the temporary target direction is perpendicular to the obstacle direction.
+    nav = Circumnavigator(Params())
+    p, v = np.array([0.0, -6.5]), np.array([1.0, 0.0])
+    target = np.array([0.0, 30.0])  # straight through the obstacle
+    point = np.array([0.0, 0.0])  # closest obstacle point, left of the heading
+    assert nav.step(p, v, target, point, 6.5, 0) == "start"
+    assert nav.mode == FOLLOW and nav.sense == 1
+    direction = nav.p_tt - p
+    assert abs(direction @ (point - p)) < 1e-9 * np.linalg.norm(direction)
+    assert direction[0] > 0  # the tangent nearest the heading
+
+
+def test_rotation_angle_matches_eq_19():
+    assert rotation_angle(0.3, 0.5, +1) == pytest.approx(0.5 - 0.3 - np.pi / 2)
+    assert rotation_angle(0.3, -0.5, -1) == pytest.approx(-0.5 - 0.3 + np.pi / 2)
+
+
+def test_extremity_rounding_and_leaving():
+    prm = Params()
+    nav = Circumnavigator(prm)
+    p, v = np.array([0.0, -6.5]), np.array([1.0, 0.0])
+    target = np.array([40.0, 0.0])
+    nav.step(p, v, target, np.array([0.0, 0.0]), 6.5, 0)
+    # The obstacle falls out of d_tan: eq. (22) around the last point, at d_tan from it.
+    p2 = np.array([2.0, -7.5])
+    assert nav.step(p2, v, target, np.array([0.0, 0.0]), 7.8, 0) == "round"
+    assert nav.mode == ROUND
+    assert np.linalg.norm(nav.p_tt) == pytest.approx(prm.d_tan)
+    expected = round_target(p2, np.zeros(2), prm.d_tan, prm.delta, +1)
+    np.testing.assert_allclose(nav.p_tt, expected)
+    # Heading at the target within omega: leave (eq. 23).
+    p3 = np.array([8.0, -8.0])
+    heading = target - p3
+    assert nav.step(p3, heading, target, np.array([0.0, 0.0]), 11.0, 0) == "leave"
+    assert nav.mode == TRACK and not nav.active
