@@ -110,7 +110,11 @@ class Agent:
         self.nav = (
             Circumnavigator(
                 NavParams(
-                    cn.d_tan, math.radians(cn.delta_deg), math.radians(cn.omega_deg), cn.reach
+                    cn.d_tan,
+                    math.radians(cn.delta_deg),
+                    math.radians(cn.omega_deg),
+                    cn.reach,
+                    cn.keep_sense,
                 )
             )
             if cn.enabled

@@ -17,7 +17,13 @@ Angles follow Fig. 5: alpha is the angle from the agent's heading (its
 velocity) to the target, beta the angle from the heading to the closest
 obstacle point. The paper evaluates the sign of beta at every step; we fix
 the turning sense at activation (the sign of beta then), so an agent that
-meets an obstacle head-on does not chatter between the two senses.
+meets an obstacle head-on does not chatter between the two senses. With
+``keep_sense`` (``circumnavigation.keep_sense``, default true) an agent also
+turns the same way round an obstacle it met before: when it leaves an
+obstacle briefly (eq. 23 fires while its target lies inside the obstacle) and
+comes back, it continues its lap instead of reversing, so the lap that
+recognition needs is completed. Off, the sense is the sign of beta at each
+activation, as in the paper.
 """
 
 from __future__ import annotations
@@ -40,6 +46,7 @@ class Params:
     delta: float = math.radians(20.0)
     omega: float = math.radians(10.0)
     reach: float = 0.7
+    keep_sense: bool = True  # turn the same way round an obstacle met before
 
 
 def _angle(a: np.ndarray, b: np.ndarray) -> float:
@@ -86,6 +93,7 @@ class Circumnavigator:
         self.sense = 1
         self.p_e: np.ndarray | None = None
         self.p_tt: np.ndarray | None = None
+        self._senses: dict[int | None, int] = {}  # turning sense used round each obstacle
 
     def step(
         self,
@@ -123,7 +131,10 @@ class Circumnavigator:
             beta = _angle(heading, point - p)
             if self.mode == TRACK or obstacle != self.obstacle:
                 event = "start" if self.mode == TRACK else "follow"
-                self.sense = 1 if beta >= 0 else -1
+                sense = 1 if beta >= 0 else -1
+                if prm.keep_sense:
+                    sense = self._senses.setdefault(obstacle, sense)
+                self.sense = sense
                 self.obstacle = obstacle
             elif self.mode == ROUND:
                 event = "follow"

@@ -173,6 +173,9 @@ class CircumnavigationConfig:
     omega_deg: float = _f(10.0, "tolerance omega for leaving (deg), eq. 23", *_pos)
     c_n: float = _f(4.0, "strength c_n of the tangential pull, eq. 21", *_pos)
     reach: float = _f(0.7, "distance at which a temporary target counts as reached (m)", *_pos)
+    keep_sense: bool = _f(
+        True, "turn the same way round an obstacle met before (false: sign of beta each time)"
+    )
 
 
 @dataclass(frozen=True)
