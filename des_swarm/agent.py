@@ -122,6 +122,7 @@ class Agent:
         )
         rc = cfg.recognition
         self._recognition = RecognitionParams(
+            min_step=rc.min_step,
             straight_tol_deg=rc.straight_tol_deg,
             curve_min_turn_deg=rc.curve_min_turn_deg,
             circle_min_rotation_deg=rc.circle_min_rotation_deg,

@@ -196,6 +196,12 @@ class RecognitionConfig:
         "transitions alone",
         *_nonneg,
     )
+    min_step: float = _f(
+        0.05,
+        "the closest point must move this far (m) to give a difference vector (eq. 17); "
+        "slower drift, e.g. while the agent moves along the normal, carries no direction",
+        *_pos,
+    )
     straight_tol_deg: float = _f(
         0.5, "difference vectors closer than this are one side (deg)", *_pos
     )

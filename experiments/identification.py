@@ -1,0 +1,97 @@
+"""Recognition on the shipped scenarios: what is recognised, how long it takes, any failure.
+
+Usage: python experiments/identification.py [SCENARIO.toml ...] [--seeds 5] [--t-max 200]
+       [--set KEY=VALUE ...] [--workers 2]
+
+Default scenarios: experiments/paper.toml and experiments/scenarios/*.toml. Prints one
+row per scenario and obstacle: kind, how many seeds recognised it, median time of the
+first recognition, recall of its inside (share marked occupied), and per scenario the
+runs that reached 100 % coverage, their median time, and the precision of every fill
+against the ground truth.
+"""
+
+from __future__ import annotations
+
+import argparse
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+import pandas as pd
+
+import des_swarm as ds
+from des_swarm.config import parse_overrides
+
+HERE = Path(__file__).parent
+
+
+def one(job: tuple[str, int, dict]) -> list[dict]:
+    """Run one scenario with one seed; one row per obstacle."""
+    path, seed, overrides = job
+    r = ds.run(ds.load(path, overrides), seed=seed)
+    s = r.summary
+    rows = []
+    for k, ob in enumerate(r.config.world.obstacles):
+        rows.append(
+            {
+                "scenario": Path(path).stem,
+                "seed": seed,
+                "obstacle": k,
+                "kind": ob.kind if ob.kind == "circle" else f"{len(ob.vertices)}-gon",
+                "recognised_at": s[f"obstacle_{k}_recognised_at"],
+                "recall": s[f"obstacle_{k}_recall"],
+                "completed": s["completed"],
+                "time_to_100": s["time_to_coverage_100"],
+                "coverage": s["coverage"],
+                "fill_precision": s["fill_precision"],
+                "fill_false_cells": s["fill_false_cells"],
+                "min_agent_distance": s["min_agent_distance"],
+                "min_obstacle_distance": s["min_obstacle_distance"],
+            }
+        )
+    return rows
+
+
+def main() -> None:
+    """Run the grid and print the tables."""
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("scenarios", nargs="*")
+    ap.add_argument("--seeds", type=int, default=5)
+    ap.add_argument("--t-max", type=float, default=200.0)
+    ap.add_argument("--set", dest="overrides", action="append", default=[])
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--csv", help="also write the per-run rows here")
+    args = ap.parse_args()
+    paths = args.scenarios or [str(HERE / "paper.toml")] + sorted(
+        str(p) for p in (HERE / "scenarios").glob("*.toml")
+    )
+    overrides = {"sim.t_max": args.t_max, **parse_overrides(args.overrides)}
+    jobs = [(p, seed, overrides) for p in paths for seed in range(args.seeds)]
+    with ProcessPoolExecutor(args.workers) as pool:
+        df = pd.DataFrame([row for rows in pool.map(one, jobs) for row in rows])
+    if args.csv:
+        df.to_csv(args.csv, index=False)
+    per_obstacle = df.groupby(["scenario", "obstacle", "kind"]).agg(
+        recognised=("recognised_at", lambda x: f"{x.notna().sum()}/{len(x)}"),
+        median_first_recognition_s=("recognised_at", "median"),
+        recall_mean=("recall", "mean"),
+        recall_min=("recall", "min"),
+    )
+    runs = df.drop_duplicates(["scenario", "seed"])
+    per_scenario = runs.groupby("scenario").agg(
+        complete=("completed", lambda x: f"{x.sum()}/{len(x)}"),
+        median_time_to_100_s=("time_to_100", "median"),
+        max_time_to_100_s=("time_to_100", "max"),
+        min_coverage=("coverage", "min"),
+        fill_precision_min=("fill_precision", "min"),
+        false_fill_cells=("fill_false_cells", "sum"),
+        min_agent_distance=("min_agent_distance", "min"),
+        min_obstacle_distance=("min_obstacle_distance", "min"),
+    )
+    with pd.option_context("display.width", 200, "display.max_columns", 20):
+        print(per_obstacle.round(3).to_string())
+        print()
+        print(per_scenario.round(3).to_string())
+
+
+if __name__ == "__main__":
+    main()
