@@ -55,6 +55,11 @@ def _parser() -> argparse.ArgumentParser:
         metavar="KEY=VALUE",
         help="override a config key in dotted form, e.g. --set radio.loss=0.5 (repeatable)",
     )
+    run.add_argument(
+        "--snapshots",
+        metavar="T1,T2,...",
+        help="times (s) for snapshots.png, e.g. 9,23,60 (sets metrics.snapshots)",
+    )
     run.add_argument("--quiet", action="store_true", help="no progress line")
     run.add_argument("--no-figures", action="store_true", help="skip map.png")
     sub.add_parser("keys", help="print every config key with its default and meaning")
@@ -72,7 +77,16 @@ def cmd_run(args: argparse.Namespace) -> int:
     from .output import write_run
     from .simulation import Simulation
 
-    cfg = load(args.scenario, parse_overrides(args.overrides))
+    overrides = parse_overrides(args.overrides)
+    if args.snapshots:
+        try:
+            overrides["metrics.snapshots"] = [float(t) for t in args.snapshots.split(",")]
+        except ValueError:
+            raise ConfigError(
+                f"--snapshots {args.snapshots!r} is malformed; allowed: times in seconds "
+                "separated by commas, e.g. 9,23,60"
+            ) from None
+    cfg = load(args.scenario, overrides)
     sim = Simulation(cfg, seed=args.seed, progress=not args.quiet)
     result = sim.run()
     out = write_run(result, Path(args.out), figures=not args.no_figures)

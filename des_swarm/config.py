@@ -260,6 +260,9 @@ class MetricsConfig:
         0.1, "time-series sampling period (s); resolution of time_to_coverage", *_pos
     )
     log_messages: bool = _f(True, "record every message in messages.csv")
+    snapshots: tuple[float, ...] = _f(
+        (), "times (s) at which the team map is kept for snapshots.png (Fig. 7 style)"
+    )
 
 
 @dataclass(frozen=True)

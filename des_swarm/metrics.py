@@ -38,6 +38,8 @@ class Recorder:
         self.max_outside = 0.0  # farthest any agent got outside the area (m)
         self.distance = np.zeros(sim.n)
         self.full_at: float | None = None
+        self.snapshots: dict[float, np.ndarray] = {}  # time -> team map, for snapshots.png
+        self._snap_ticks = sorted(ticks(t) for t in sim.cfg.metrics.snapshots)
         sim.env.process(self.sample())
 
     def coverage(self) -> tuple[float, float]:
@@ -70,6 +72,8 @@ class Recorder:
             for a in sim.agents:
                 row[f"coverage_{a.i}"] = a.map.known_fraction()
             self.rows.append(row)
+            while self._snap_ticks and self._snap_ticks[0] <= sim.env.now:
+                self.snapshots[seconds(self._snap_ticks.pop(0))] = self.team.copy()
             self.track_t.append(t)
             self.track_p.append(sim.p.copy())
             if cov >= 1.0 and self.full_at is None:

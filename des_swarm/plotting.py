@@ -71,6 +71,28 @@ def draw_agents(ax, track_p: np.ndarray, upto: int | None = None, size: float = 
         )
 
 
+def snapshot_times(maps: dict[str, np.ndarray]) -> list[float]:
+    """Times of the team-map snapshots stored in a run's maps (keys ``team_t<seconds>``)."""
+    return sorted(float(k[len("team_t") :]) for k in maps if k.startswith("team_t"))
+
+
+def plot_snapshots(result, file: IO[bytes] | str) -> None:
+    """snapshots.png: the team map and tracks at chosen times (the paper's Fig. 7)."""
+    cfg = result.config
+    times = snapshot_times(result.maps)
+    fig, axes = plt.subplots(1, len(times), figsize=(4.2 * len(times), 4.6), dpi=110, squeeze=False)
+    for ax, t in zip(axes[0], times, strict=True):
+        draw_map(ax, result.maps[f"team_t{t:g}"], cfg)
+        upto = int(np.searchsorted(result.track_t, t, side="right"))
+        if upto:
+            draw_agents(ax, result.track_p, upto=upto)
+        ax.set_title(f"t = {t:g} s", fontsize=11)
+    fig.legend(handles=CELL_HANDLES, loc="lower center", ncol=3, fontsize=9)
+    fig.tight_layout(rect=(0, 0.06, 1, 1))
+    fig.savefig(file, format="png")
+    plt.close(fig)
+
+
 def plot_map(result, file: IO[bytes] | str) -> None:
     """map.png: the team's merged final map with tracks (Fig. 6 style), and each agent's map."""
     cfg = result.config

@@ -178,6 +178,7 @@ class Simulation:
         summary |= self._identification(rec.team)
         maps = {"team": rec.team, "truth": self.world.truth}
         maps |= {f"agent_{a.i}": a.map.m.copy() for a in self.agents}
+        maps |= {f"team_t{t:g}": m for t, m in rec.snapshots.items()}
         return Result(
             config=self.cfg,
             summary=summary,
