@@ -115,6 +115,8 @@ class Agent:
                     math.radians(cn.omega_deg),
                     cn.reach,
                     cn.keep_sense,
+                    cn.stall_time,
+                    cn.stall_speed,
                 )
             )
             if cn.enabled
@@ -292,6 +294,7 @@ class Agent:
                     c.point[i, k],
                     float(c.distance[i, k]),
                     int(c.ident[k]),
+                    seconds(self.env.now),
                 )
                 if event is not None:
                     self._event(f"circumnavigation_{event}", nav.obstacle)

@@ -23,7 +23,7 @@ turns the same way round an obstacle it met before: when it leaves an
 obstacle briefly (eq. 23 fires while its target lies inside the obstacle) and
 comes back, it continues its lap instead of reversing, so the lap that
 recognition needs is completed. Off, the sense is the sign of beta at each
-activation, as in the paper.
+activation, as in the paper. A stalled agent (``stall_time``) reverses.
 """
 
 from __future__ import annotations
@@ -47,6 +47,8 @@ class Params:
     omega: float = math.radians(10.0)
     reach: float = 0.7
     keep_sense: bool = True  # turn the same way round an obstacle met before
+    stall_time: float = 5.0  # s slower than stall_speed while circumnavigating: reverse (0 = never)
+    stall_speed: float = 0.5  # m/s
 
 
 def _angle(a: np.ndarray, b: np.ndarray) -> float:
@@ -94,6 +96,7 @@ class Circumnavigator:
         self.p_e: np.ndarray | None = None
         self.p_tt: np.ndarray | None = None
         self._senses: dict[int | None, int] = {}  # turning sense used round each obstacle
+        self._slow_since: float | None = None
 
     def step(
         self,
@@ -103,6 +106,7 @@ class Circumnavigator:
         point: np.ndarray | None,
         distance: float,
         obstacle: int | None,
+        now: float = 0.0,
     ) -> str | None:
         """Update the mode from one measurement; returns the transition made, if any.
 
@@ -113,9 +117,10 @@ class Circumnavigator:
             point: Closest point of the nearest obstacle (walls excluded), or None.
             distance: Distance to that point.
             obstacle: Its obstacle id.
+            now: Simulated time (s), for the stall detector.
 
         Returns:
-            ``"start"``, ``"round"``, ``"follow"``, ``"leave"`` or ``None``.
+            ``"start"``, ``"round"``, ``"follow"``, ``"leave"``, ``"reverse"`` or ``None``.
         """
         prm = self.params
         to_target = target - p
@@ -153,7 +158,29 @@ class Circumnavigator:
                 self.p_tt = None
             elif math.hypot(*(self.p_tt - p)) < prm.reach:
                 self.p_tt = round_target(p, self.p_e, prm.d_tan, prm.delta, self.sense)
+        if self._stalled(speed, now):
+            self.sense = -self.sense
+            self._senses[self.obstacle] = self.sense
+            event = "reverse"
         return event
+
+    def _stalled(self, speed: float, now: float) -> bool:
+        """Stuck while circumnavigating (e.g. two agents meeting head-on in a narrow passage)?
+
+        Not in the paper (its Remark 3 points to a corner-avoidance supervisor for
+        such local minima): after ``stall_time`` seconds below ``stall_speed`` the
+        agent reverses its turning sense, which unblocks the other agent too.
+        """
+        prm = self.params
+        if prm.stall_time <= 0 or self.mode == TRACK or speed >= prm.stall_speed:
+            self._slow_since = None
+            return False
+        if self._slow_since is None:
+            self._slow_since = now
+        if now - self._slow_since >= prm.stall_time:
+            self._slow_since = None
+            return True
+        return False
 
     @property
     def active(self) -> bool:

@@ -176,6 +176,13 @@ class CircumnavigationConfig:
     keep_sense: bool = _f(
         True, "turn the same way round an obstacle met before (false: sign of beta each time)"
     )
+    stall_time: float = _f(
+        5.0,
+        "reverse the turning sense after this long (s) below stall_speed while "
+        "circumnavigating; 0 = never (the paper)",
+        *_nonneg,
+    )
+    stall_speed: float = _f(0.5, "speed (m/s) below which a circumnavigating agent stalls", *_pos)
 
 
 @dataclass(frozen=True)
