@@ -10,7 +10,7 @@ robot would send:
   the cells the receiver is not known to have (a delta) or all known cells.
   Two bit-planes (identified, occupied), ``numpy.packbits`` and zlib;
 * ``shape`` (optional, ``recognition.share_shapes``): a recognised obstacle,
-  a circle in 14 bytes, a polygon in 3 + 8 per vertex.
+  a circle in 15 bytes, a polygon in 3 + 8 per vertex.
 
 Extension point: a new kind needs an ``encode_*``/``decode_*`` pair here and
 a branch in :meth:`des_swarm.agent.Agent.receive`.

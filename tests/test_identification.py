@@ -64,3 +64,15 @@ def test_extremity_rounding_and_leaving():
     heading = target - p3
     assert nav.step(p3, heading, target, np.array([0.0, 0.0]), 11.0, 0) == "leave"
     assert nav.mode == TRACK and not nav.active
+
+
+def test_shapes_can_travel_as_compact_messages():
+    r = ds.run(ds.load(overrides={"sim.t_max": 200.0, "recognition.share_shapes": True}), seed=2)
+    m = ds.messages_frame(r)
+    shapes = m[m.kind == "shape"].drop_duplicates(["sender", "seq"])
+    assert len(shapes) >= 1
+    header = r.config.radio.header_bytes
+    assert set(shapes["size"]) <= {header + 15, header + 3 + 8 * 4}  # circle, or the 4-gon
+    assert r.summary["fill_precision"] == 1.0
+    received = ds.events_frame(r)
+    assert (received.kind == "shape_received").any()
