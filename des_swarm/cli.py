@@ -62,6 +62,17 @@ def _parser() -> argparse.ArgumentParser:
     )
     run.add_argument("--quiet", action="store_true", help="no progress line")
     run.add_argument("--no-figures", action="store_true", help="skip map.png")
+    sw = sub.add_parser("sweep", help="run an experiment: factors x levels x replications")
+    sw.add_argument("experiment", help="experiment TOML file (see experiments/*.toml)")
+    sw.add_argument("--out", required=True, help="output directory (reuse it to resume)")
+    sw.add_argument("--workers", type=int, default=2, help="parallel runs (default 2)")
+    sw.add_argument("--scheduler", help="address of a Dask scheduler, e.g. tcp://host:8786")
+    sw.add_argument(
+        "--dask-local", action="store_true", help="start a dask.distributed LocalCluster"
+    )
+    sw.add_argument("--quiet", action="store_true", help="no progress bar")
+    rp = sub.add_parser("report", help="(re)write the report of a sweep directory")
+    rp.add_argument("dir", help="sweep output directory")
     sub.add_parser("keys", help="print every config key with its default and meaning")
     return ap
 
@@ -97,6 +108,39 @@ def cmd_run(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_sweep(args: argparse.Namespace) -> int:
+    """``des-swarm sweep``."""
+    from . import experiment
+    from .sweep import sweep
+
+    exp = experiment.load(args.experiment)
+    runs = sweep(
+        exp,
+        args.out,
+        workers=args.workers,
+        scheduler=args.scheduler,
+        dask_local=args.dask_local,
+        progress=not args.quiet,
+    )
+    counts = runs["status"].value_counts().to_dict()
+    print(f"  {len(runs)} runs: " + ", ".join(f"{v} {k}" for k, v in counts.items()))
+    print(f"  results in {args.out}/ (runs.csv, timeseries.csv, summary.md)")
+    return 0 if counts.get("ok", 0) == len(runs) else 1
+
+
+def cmd_report(args: argparse.Namespace) -> int:
+    """``des-swarm report``."""
+    from analysis.report import write_report
+
+    try:
+        paths = write_report(Path(args.dir))
+    except ValueError as exc:
+        raise ConfigError(str(exc)) from None
+    for path in paths:
+        print(f"  wrote {path}")
+    return 0
+
+
 def cmd_keys(args: argparse.Namespace) -> int:
     """``des-swarm keys``: the config reference as a Markdown table."""
     print("| key | default | meaning |")
@@ -109,7 +153,7 @@ def cmd_keys(args: argparse.Namespace) -> int:
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the console script."""
     args = _parser().parse_args(argv)
-    commands = {"run": cmd_run, "keys": cmd_keys}
+    commands = {"run": cmd_run, "sweep": cmd_sweep, "report": cmd_report, "keys": cmd_keys}
     try:
         return commands[args.command](args)
     except ConfigError as exc:
@@ -118,6 +162,9 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("des-swarm: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:  # e.g. `des-swarm keys | head`
+        sys.stderr.close()
+        return 0
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -1,0 +1,264 @@
+"""Run an experiment's runs on a local process pool or a Dask cluster, resumably.
+
+Every run is ``execute(run_id, config, seed)``, a pure function that
+pickles cleanly, so it runs the same in a ``ProcessPoolExecutor`` or on a
+``dask.distributed`` worker: same seed, same numbers, wherever it ran.
+
+The output directory::
+
+    DIR/experiment.toml          the resolved experiment
+    DIR/runs/<run_id>.json       one finished run: factors, seed, status, summary
+    DIR/runs/<run_id>.ts.csv     its time series
+    DIR/runs.csv                 one row per run (assembled at the end)
+    DIR/timeseries.csv           every run's time series, with its run_id
+    DIR/summary.csv, summary.md, paired.csv, plots/   the report (analysis.report)
+
+Resumable and loss-free: the driver writes each finished run atomically
+(time series first, then the JSON, whose presence marks the run done), so
+after a crash or Ctrl-C the same command redoes only the runs without a
+JSON; a run's id is a hash of its resolved config and seed, so it is done
+exactly once. A run that raises is recorded with its error (status
+``error``), does not stop the sweep, and is retried by the next invocation.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+import traceback
+from collections.abc import Iterable
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+from tqdm import tqdm
+
+from . import experiment as expmod
+from .config import from_dict
+from .output import atomic_write
+
+SWEEP_DEFAULTS = {"metrics.log_messages": False}
+"""Overrides every sweep run gets unless the experiment sets them: no per-message log."""
+
+
+def execute(run_id: str, config: dict[str, Any], seed: int) -> dict[str, Any]:
+    """Run one simulation; never raises (an exception becomes a record with status ``error``)."""
+    from .simulation import run
+
+    t0 = time.perf_counter()
+    try:
+        result = run(from_dict(config), seed=seed)
+    except Exception as exc:  # noqa: BLE001 - recorded, the sweep goes on
+        return {
+            "run_id": run_id,
+            "status": "error",
+            "error": f"{type(exc).__name__}: {exc}",
+            "traceback": traceback.format_exc(),
+            "wall": time.perf_counter() - t0,
+        }
+    return {
+        "run_id": run_id,
+        "status": "ok",
+        "error": "",
+        "summary": result.summary,
+        "timeseries": result.timeseries,
+        "wall": time.perf_counter() - t0,
+    }
+
+
+class Store:
+    """The runs already finished in an output directory."""
+
+    def __init__(self, out: Path):
+        self.out = out
+        self.dir = out / "runs"
+        self.dir.mkdir(parents=True, exist_ok=True)
+
+    def done(self, run_id: str) -> bool:
+        """Whether ``run_id`` finished without error."""
+        path = self.dir / f"{run_id}.json"
+        if not path.is_file():
+            return False
+        return json.loads(path.read_text()).get("status") == "ok"
+
+    def write(self, spec: expmod.RunSpec, record: dict[str, Any], t_max: float) -> None:
+        """Persist one finished run atomically (time series first, then the record)."""
+        ts = record.pop("timeseries", None)
+        if ts is not None:
+            frame = pd.DataFrame.from_records(ts)
+            atomic_write(self.dir / f"{spec.run_id}.ts.csv", lambda f: frame.to_csv(f, index=False))
+        row = {
+            "run_id": spec.run_id,
+            "level": spec.level,
+            "replication": spec.replication,
+            "seed": spec.seed,
+            "factors": spec.factors,
+            "t_max": t_max,
+            **record,
+        }
+        text = json.dumps(row, indent=1, default=_json_default)
+        atomic_write(self.dir / f"{spec.run_id}.json", lambda f: f.write(text))
+
+    def record(self, run_id: str) -> dict[str, Any] | None:
+        """The stored record of a run, if any."""
+        path = self.dir / f"{run_id}.json"
+        return json.loads(path.read_text()) if path.is_file() else None
+
+
+def _json_default(x: Any) -> Any:
+    if hasattr(x, "item"):
+        return x.item()
+    raise TypeError(f"not JSON serialisable: {x!r}")
+
+
+def prepare(exp: expmod.Experiment) -> expmod.Experiment:
+    """Add the sweep defaults (no message log) unless the experiment sets them."""
+    fixed = {**SWEEP_DEFAULTS, **exp.fixed}
+    return expmod.Experiment(
+        exp.name,
+        exp.scenario,
+        exp.replications,
+        exp.seed,
+        exp.design,
+        exp.factors,
+        exp.base,
+        fixed,
+        exp.metrics,
+    )
+
+
+def sweep(
+    exp: expmod.Experiment,
+    out: str | Path,
+    workers: int = 2,
+    scheduler: str | None = None,
+    dask_local: bool = False,
+    progress: bool = True,
+    report: bool = True,
+) -> pd.DataFrame:
+    """Run every unfinished run of ``exp`` into ``out``; returns the runs table.
+
+    Args:
+        exp: The experiment.
+        out: Output directory (created; reused to resume).
+        workers: Local processes (ignored with Dask).
+        scheduler: Address of a running Dask scheduler, e.g. ``tcp://10.0.0.5:8786``.
+        dask_local: Start a ``dask.distributed.LocalCluster`` with ``workers`` workers.
+        progress: Show a progress bar (runs done, failed, time left).
+        report: Write the report (analysis.report) at the end.
+    """
+    exp = prepare(exp)
+    out = Path(out)
+    store = Store(out)
+    atomic_write(out / "experiment.toml", lambda f: f.write(exp.to_toml()))
+    specs = exp.runs()
+    todo = [s for s in specs if not store.done(s.run_id)]
+    bar = tqdm(
+        total=len(specs),
+        initial=len(specs) - len(todo),
+        disable=not progress,
+        unit="run",
+        desc=exp.name,
+        dynamic_ncols=True,
+    )
+    failed = 0
+    try:
+        for spec, record in _execute_all(todo, workers, scheduler, dask_local):
+            store.write(spec, record, spec.config.sim.t_max)
+            failed += record["status"] != "ok"
+            bar.update(1)
+            bar.set_postfix(failed=failed)
+    finally:
+        bar.close()
+    runs = assemble(out, specs, store)
+    if report:
+        from analysis.report import write_report
+
+        write_report(out)
+    return runs
+
+
+def _execute_all(
+    todo: list[expmod.RunSpec], workers: int, scheduler: str | None, dask_local: bool
+) -> Iterable[tuple[expmod.RunSpec, dict[str, Any]]]:
+    """Yield (spec, record) as runs finish, on the chosen executor."""
+    if not todo:
+        return
+    args = {s.run_id: (s.run_id, s.config.to_dict(), s.seed) for s in todo}
+    by_id = {s.run_id: s for s in todo}
+    if scheduler or dask_local:
+        yield from _on_dask(args, by_id, workers, scheduler)
+        return
+    with ProcessPoolExecutor(max_workers=max(1, workers)) as pool:
+        pending = {pool.submit(execute, *a): rid for rid, a in args.items()}
+        try:
+            while pending:
+                finished, _ = wait(pending, return_when=FIRST_COMPLETED)
+                for fut in finished:
+                    rid = pending.pop(fut)
+                    yield by_id[rid], fut.result()
+        except BaseException:
+            for fut in pending:
+                fut.cancel()
+            raise
+
+
+def _on_dask(args, by_id, workers: int, scheduler: str | None):
+    from dask.distributed import Client, LocalCluster, as_completed
+
+    cluster = None
+    if scheduler is None:
+        cluster = LocalCluster(
+            n_workers=max(1, workers),
+            threads_per_worker=1,
+            processes=True,
+            dashboard_address=None,
+        )
+    client = Client(scheduler or cluster)
+    try:
+        futures = {
+            client.submit(execute, *a, key=f"run-{rid}", pure=False): rid for rid, a in args.items()
+        }
+        for fut in as_completed(futures):
+            yield by_id[futures[fut]], fut.result()
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+
+
+def assemble(out: Path, specs: list[expmod.RunSpec], store: Store) -> pd.DataFrame:
+    """Write runs.csv and timeseries.csv from the stored runs, one row per planned run."""
+    rows, series = [], []
+    for spec in specs:
+        rec = store.record(spec.run_id)
+        row: dict[str, Any] = {
+            "run_id": spec.run_id,
+            "level": spec.level,
+            "replication": spec.replication,
+            "seed": spec.seed,
+            "status": "missing" if rec is None else rec["status"],
+            "error": "" if rec is None else rec.get("error", ""),
+            **spec.factors,
+            "t_max": spec.config.sim.t_max,
+            "wall": None if rec is None else rec.get("wall"),
+        }
+        if rec is not None and rec["status"] == "ok":
+            summary = dict(rec["summary"])
+            summary.pop("seed", None)
+            row |= summary
+            ts_path = store.dir / f"{spec.run_id}.ts.csv"
+            if ts_path.is_file():
+                ts = pd.read_csv(ts_path)
+                ts.insert(0, "run_id", spec.run_id)
+                series.append(ts)
+        rows.append(row)
+    runs = pd.DataFrame(rows)
+    atomic_write(out / "runs.csv", lambda f: runs.to_csv(f, index=False))
+    ts_all = pd.concat(series, ignore_index=True) if series else pd.DataFrame(columns=["run_id"])
+    atomic_write(out / "timeseries.csv", lambda f: ts_all.to_csv(f, index=False))
+    return runs
+
+
+__all__ = ["Store", "assemble", "execute", "prepare", "sweep"]
