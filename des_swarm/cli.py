@@ -71,6 +71,13 @@ def _parser() -> argparse.ArgumentParser:
         "--dask-local", action="store_true", help="start a dask.distributed LocalCluster"
     )
     sw.add_argument("--quiet", action="store_true", help="no progress bar")
+    tn = sub.add_parser("tune", help="tune the recalculation criteria per radio profile")
+    tn.add_argument("tuning", help="tuning TOML file (see experiments/tune_recalculation.toml)")
+    tn.add_argument("--out", required=True, help="output directory (reuse it to resume)")
+    tn.add_argument("--workers", type=int, default=2, help="parallel runs (default 2)")
+    tn.add_argument("--scheduler", help="address of a Dask scheduler")
+    tn.add_argument("--dask-local", action="store_true", help="start a dask LocalCluster")
+    tn.add_argument("--quiet", action="store_true", help="no progress lines")
     rp = sub.add_parser("report", help="(re)write the report of a sweep directory")
     rp.add_argument("dir", help="sweep output directory")
     sub.add_parser("keys", help="print every config key with its default and meaning")
@@ -128,6 +135,23 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     return 0 if counts.get("ok", 0) == len(runs) else 1
 
 
+def cmd_tune(args: argparse.Namespace) -> int:
+    """``des-swarm tune``."""
+    from . import tuning
+
+    spec = tuning.load(args.tuning)
+    tuning.tune(
+        spec,
+        args.out,
+        workers=args.workers,
+        scheduler=args.scheduler,
+        dask_local=args.dask_local,
+        progress=not args.quiet,
+    )
+    print(f"  results in {args.out}/ (summary.md, trials.csv, best.toml, holdout.csv)")
+    return 0
+
+
 def cmd_report(args: argparse.Namespace) -> int:
     """``des-swarm report``."""
     from analysis.report import write_report
@@ -153,7 +177,13 @@ def cmd_keys(args: argparse.Namespace) -> int:
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the console script."""
     args = _parser().parse_args(argv)
-    commands = {"run": cmd_run, "sweep": cmd_sweep, "report": cmd_report, "keys": cmd_keys}
+    commands = {
+        "run": cmd_run,
+        "sweep": cmd_sweep,
+        "tune": cmd_tune,
+        "report": cmd_report,
+        "keys": cmd_keys,
+    }
     try:
         return commands[args.command](args)
     except ConfigError as exc:

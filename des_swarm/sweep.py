@@ -164,7 +164,7 @@ def sweep(
     )
     failed = 0
     try:
-        for spec, record in _execute_all(todo, workers, scheduler, dask_local):
+        for spec, record in execute_all(todo, workers, scheduler, dask_local):
             store.write(spec, record, spec.config.sim.t_max)
             failed += record["status"] != "ok"
             bar.update(1)
@@ -179,7 +179,7 @@ def sweep(
     return runs
 
 
-def _execute_all(
+def execute_all(
     todo: list[expmod.RunSpec], workers: int, scheduler: str | None, dask_local: bool
 ) -> Iterable[tuple[expmod.RunSpec, dict[str, Any]]]:
     """Yield (spec, record) as runs finish, on the chosen executor."""
@@ -261,4 +261,4 @@ def assemble(out: Path, specs: list[expmod.RunSpec], store: Store) -> pd.DataFra
     return runs
 
 
-__all__ = ["Store", "assemble", "execute", "prepare", "sweep"]
+__all__ = ["Store", "assemble", "execute", "execute_all", "prepare", "sweep"]

@@ -1,0 +1,495 @@
+"""Tuning the recalculation criteria for a given radio, with held-out evaluation.
+
+A tuning file is TOML::
+
+    scenario = "paper.toml"         # relative to this file; omitted: the built-in paper scenario
+    objective = "time_to_coverage_99"   # or "coverage_auc", "distance_travelled"
+    sampler = "tpe"                 # "grid" (every combination) or "tpe" (Optuna)
+    budget = 12                     # trials per radio profile (tpe), besides the defaults
+    replications = 4                # search seeds: seed .. seed + replications - 1
+    seed = 0
+    holdout_replications = 10       # held-out seeds: holdout_seed .. (never seen by the search)
+    holdout_seed = 1000
+    [set]
+    "sim.t_max" = 200.0
+    [[profiles]]                    # one search per radio profile
+    label = "ideal"
+    [[profiles]]
+    label = "lossy"
+    "radio.loss" = 0.5
+    [space]                         # a list: categorical; a table: a range
+    "recalc.crossed" = [true, false]
+    "recalc.in_range_factor" = { low = 0.5, high = 1.5 }
+    "recalc.period" = { low = 0, high = 20, step = 5 }
+
+The objective is the mean over the search seeds; a run that never reaches
+99 % coverage counts at ``t_max`` and is flagged (``censored``).
+``coverage_auc`` is the mean coverage over [0, t_max] (a run that finished
+early holds its final coverage), maximised; the others are minimised.
+
+Every evaluation is a set of runs through the sweep machinery
+(:mod:`des_swarm.sweep`): parallel, on a process pool or Dask, and cached by
+run id in ``DIR/runs``. The TPE sampler is seeded and told its results in
+a fixed order, so a resumed tuning replays the finished trials from the
+cache and continues where it stopped.
+
+Held-out evaluation: the best configuration of each profile and the
+defaults are run on ``holdout_replications`` seeds the search never saw;
+the report gives their paired difference with a 95 % confidence interval.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+import sys
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+import tomli_w
+
+from . import config as cfgmod
+from .config import Config, ConfigError
+from .experiment import RunSpec, run_id
+from .output import atomic_write
+from .sweep import SWEEP_DEFAULTS, Store, execute_all
+
+OBJECTIVES = {  # name -> direction
+    "time_to_coverage_99": "minimize",
+    "time_to_coverage_100": "minimize",
+    "time_to_coverage_95": "minimize",
+    "coverage_auc": "maximize",
+    "distance_travelled": "minimize",
+}
+KEYS = (
+    "scenario",
+    "objective",
+    "sampler",
+    "budget",
+    "replications",
+    "seed",
+    "holdout_replications",
+    "holdout_seed",
+    "set",
+    "profiles",
+    "space",
+    "name",
+)
+
+
+@dataclass(frozen=True)
+class Param:
+    """One dimension of the search space."""
+
+    key: str
+    choices: tuple[Any, ...] | None = None  # categorical
+    low: float | None = None
+    high: float | None = None
+    step: float | None = None
+
+    def grid(self) -> list[Any]:
+        """The values a grid search tries."""
+        if self.choices is not None:
+            return list(self.choices)
+        if self.step is None:
+            raise ConfigError(
+                f"space.{self.key}: a grid search needs a list or a range with a step"
+            )
+        n = int(round((self.high - self.low) / self.step))
+        return [self.low + k * self.step for k in range(n + 1)]
+
+    def suggest(self, trial) -> Any:
+        """Ask an Optuna trial for a value."""
+        if self.choices is not None:
+            return trial.suggest_categorical(self.key, list(self.choices))
+        return trial.suggest_float(self.key, self.low, self.high, step=self.step)
+
+
+@dataclass(frozen=True)
+class Tuning:
+    """A validated tuning definition."""
+
+    name: str
+    scenario: Path | None
+    objective: str
+    sampler: str
+    budget: int
+    replications: int
+    seed: int
+    holdout_replications: int
+    holdout_seed: int
+    fixed: dict[str, Any]
+    profiles: list[tuple[str, dict[str, Any]]]
+    space: list[Param]
+
+    def base(self, profile: dict[str, Any]) -> Config:
+        """The scenario with the fixed settings and a radio profile applied."""
+        return cfgmod.load(self.scenario, {**SWEEP_DEFAULTS, **self.fixed, **profile})
+
+    def specs(self, profile: dict[str, Any], params: dict[str, Any], seeds: range) -> list[RunSpec]:
+        """The runs that evaluate ``params`` under ``profile`` on ``seeds``."""
+        cfg = self.base(profile).replace(params) if params else self.base(profile)
+        label = ", ".join(f"{k}={v}" for k, v in params.items()) or "defaults"
+        out = []
+        for k, seed in enumerate(seeds):
+            c = cfg.replace({"sim.seed": seed})
+            out.append(RunSpec(run_id(c), label, dict(params), k, seed, c))
+        return out
+
+
+def load(path: str | Path) -> Tuning:
+    """Read and validate a tuning file (every profile and the space's corners are built once)."""
+    path = Path(path)
+    if not path.is_file():
+        raise ConfigError(f"tuning file '{path}' does not exist")
+    try:
+        data = tomllib.loads(path.read_text())
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"{path} is not valid TOML: {exc}") from None
+    unknown = [k for k in data if k not in KEYS]
+    if unknown:
+        raise ConfigError(f"unknown tuning key '{unknown[0]}'; allowed: {', '.join(KEYS)}")
+    scenario = data.get("scenario")
+    if scenario is not None:
+        scenario = (path.parent / scenario).resolve()
+        if not scenario.is_file():
+            raise ConfigError(f"scenario = '{data['scenario']}': no such file {scenario}")
+    objective = data.get("objective", "time_to_coverage_99")
+    if objective not in OBJECTIVES:
+        raise ConfigError(f"objective = {objective!r}; allowed: {', '.join(OBJECTIVES)}")
+    sampler = data.get("sampler", "tpe")
+    if sampler not in ("grid", "tpe"):
+        raise ConfigError(f"sampler = {sampler!r}; allowed: 'grid' or 'tpe'")
+    ints = {}
+    for key, default, low in (
+        ("budget", 12, 1),
+        ("replications", 4, 1),
+        ("seed", 0, 0),
+        ("holdout_replications", 10, 2),
+        ("holdout_seed", 1000, 0),
+    ):
+        v = data.get(key, default)
+        if isinstance(v, bool) or not isinstance(v, int) or v < low:
+            raise ConfigError(f"{key} = {v!r} is not allowed; allowed: an integer >= {low}")
+        ints[key] = v
+    search = range(ints["seed"], ints["seed"] + ints["replications"])
+    held = range(ints["holdout_seed"], ints["holdout_seed"] + ints["holdout_replications"])
+    if set(search) & set(held):
+        raise ConfigError("holdout_seed: the held-out seeds overlap the search seeds")
+    fixed = data.get("set", {})
+    profiles = []
+    for i, prof in enumerate(data.get("profiles", [{"label": "default radio"}])):
+        if not isinstance(prof, dict) or not isinstance(prof.get("label"), str):
+            raise ConfigError(f"profiles[{i}] needs a string 'label'")
+        profiles.append((prof["label"], {k: v for k, v in prof.items() if k != "label"}))
+    space = [_param(k, v) for k, v in data.get("space", {}).items()]
+    if not space:
+        raise ConfigError("[space] is empty; allowed: dotted keys with a list or {low, high}")
+    t = Tuning(
+        str(data.get("name", path.stem)),
+        scenario,
+        objective,
+        sampler,
+        ints["budget"],
+        ints["replications"],
+        ints["seed"],
+        ints["holdout_replications"],
+        ints["holdout_seed"],
+        fixed,
+        profiles,
+        space,
+    )
+    for label, prof in profiles:  # every profile, and every corner of the space, must build
+        try:
+            base = t.base(prof)
+        except ConfigError as exc:
+            raise ConfigError(f"profile {label!r}: {exc}") from None
+        for p in space:
+            for value in p.choices or (p.low, p.high):
+                base.replace({p.key: value})
+    return t
+
+
+def _param(key: str, value: Any) -> Param:
+    if isinstance(value, list):
+        if not value:
+            raise ConfigError(f"space.{key} = []: allowed: a non-empty list or {{low, high}}")
+        return Param(key, choices=tuple(value))
+    if isinstance(value, dict):
+        extra = set(value) - {"low", "high", "step"}
+        if extra or "low" not in value or "high" not in value:
+            raise ConfigError(
+                f"space.{key} = {value!r}: allowed: {{low, high}} and an optional step"
+            )
+        low, high, step = value["low"], value["high"], value.get("step")
+        if not (isinstance(low, int | float) and isinstance(high, int | float) and low < high):
+            raise ConfigError(f"space.{key}: low = {low!r} must be a number below high = {high!r}")
+        return Param(
+            key, low=float(low), high=float(high), step=None if step is None else float(step)
+        )
+    raise ConfigError(f"space.{key} = {value!r}: allowed: a list of values or {{low, high}}")
+
+
+# -- evaluation -----------------------------------------------------------------------------
+
+
+def run_value(record: dict[str, Any], objective: str, t_max: float) -> tuple[float, bool]:
+    """(value, censored) of one finished run for the objective."""
+    s = record["summary"]
+    if objective == "coverage_auc":
+        return float(record["auc"]), False
+    if objective.startswith("time_to_"):
+        v = s[objective]
+        return (t_max, True) if v is None else (float(v), False)
+    return float(s[objective]), False
+
+
+def coverage_auc(timeseries: list[dict[str, Any]], t_max: float) -> float:
+    """Mean coverage over [0, t_max]; after an early stop the final coverage holds."""
+    t = np.array([r["t"] for r in timeseries] + [t_max])
+    c = np.array([r["coverage"] for r in timeseries] + [timeseries[-1]["coverage"]])
+    return float(np.trapezoid(c, t) / t_max)
+
+
+class Evaluator:
+    """Runs (or reads from the cache) the runs of many (profile, params, seeds) at once."""
+
+    def __init__(
+        self, tuning: Tuning, out: Path, workers: int, scheduler: str | None, dask_local: bool
+    ):
+        self.tuning = tuning
+        self.store = Store(out)
+        self.workers, self.scheduler, self.dask_local = workers, scheduler, dask_local
+
+    def values(self, jobs: list[tuple[dict, dict, range]]) -> list[list[tuple[float, bool, int]]]:
+        """For each job (profile, params, seeds): [(value, censored, seed)] per seed."""
+        specs = [self.tuning.specs(prof, params, seeds) for prof, params, seeds in jobs]
+        todo = {s.run_id: s for group in specs for s in group if not self.store.done(s.run_id)}
+        for spec, record in execute_all(
+            list(todo.values()), self.workers, self.scheduler, self.dask_local
+        ):
+            if record["status"] == "ok":
+                record["auc"] = coverage_auc(record["timeseries"], spec.config.sim.t_max)
+            self.store.write(spec, record, spec.config.sim.t_max)
+        out = []
+        for group in specs:
+            vals = []
+            for spec in group:
+                rec = self.store.record(spec.run_id)
+                if rec is None or rec["status"] != "ok":
+                    raise RuntimeError(f"run {spec.run_id} failed: {rec and rec.get('error')}")
+                v, cens = run_value(rec, self.tuning.objective, spec.config.sim.t_max)
+                vals.append((v, cens, spec.seed))
+            out.append(vals)
+        return out
+
+
+def tune(
+    tuning: Tuning,
+    out: str | Path,
+    workers: int = 2,
+    scheduler: str | None = None,
+    dask_local: bool = False,
+    progress: bool = True,
+) -> pd.DataFrame:
+    """Search every profile, evaluate the best on held-out seeds, write the report; trials table."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    ev = Evaluator(tuning, out, workers, scheduler, dask_local)
+    search = range(tuning.seed, tuning.seed + tuning.replications)
+    trials: list[dict[str, Any]] = []
+    for label, profile in tuning.profiles:
+        trials += _search(tuning, ev, label, profile, search, progress)
+    frame = pd.DataFrame(trials)
+    atomic_write(out / "trials.csv", lambda f: frame.to_csv(f, index=False))
+    held = _holdout(tuning, ev, frame)
+    atomic_write(out / "holdout.csv", lambda f: held.to_csv(f, index=False))
+    write_tuning_report(tuning, out, frame, held)
+    return frame
+
+
+def _row(label, number, params, vals, tuning) -> dict[str, Any]:
+    v = [x[0] for x in vals]
+    return {
+        "profile": label,
+        "trial": number,
+        "objective": float(np.mean(v)),
+        "sd": float(np.std(v, ddof=1)) if len(v) > 1 else math.nan,
+        "censored": int(sum(x[1] for x in vals)),
+        "n": len(v),
+        **{p.key: params.get(p.key, "default") for p in tuning.space},
+    }
+
+
+def _search(tuning, ev, label, profile, seeds, progress) -> list[dict[str, Any]]:
+    rows = [_row(label, "defaults", {}, ev.values([(profile, {}, seeds)])[0], tuning)]
+    if tuning.sampler == "grid":
+        points = [
+            dict(zip([p.key for p in tuning.space], combo, strict=True))
+            for combo in itertools.product(*(p.grid() for p in tuning.space))
+        ]
+        for k, (params, vals) in enumerate(
+            zip(points, ev.values([(profile, pt, seeds) for pt in points]), strict=True)
+        ):
+            rows.append(_row(label, k, params, vals, tuning))
+        return rows
+    import optuna
+
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    sampler = optuna.samplers.TPESampler(seed=tuning.seed, n_startup_trials=min(6, tuning.budget))
+    study = optuna.create_study(direction=OBJECTIVES[tuning.objective], sampler=sampler)
+    done = 0
+    batch = max(1, ev.workers)
+    while done < tuning.budget:
+        asked = [study.ask() for _ in range(min(batch, tuning.budget - done))]
+        points = [{p.key: p.suggest(t) for p in tuning.space} for t in asked]
+        results = ev.values([(profile, pt, seeds) for pt in points])
+        for trial, params, vals in zip(asked, points, results, strict=True):
+            row = _row(label, trial.number, params, vals, tuning)
+            study.tell(trial, row["objective"])
+            rows.append(row)
+        done += len(asked)
+        if progress:
+            best = min if OBJECTIVES[tuning.objective] == "minimize" else max
+            sys.stderr.write(
+                f"  {label}: {done}/{tuning.budget} trials, best {tuning.objective} "
+                f"{best(r['objective'] for r in rows):.2f} (defaults {rows[0]['objective']:.2f})\n"
+            )
+    return rows
+
+
+def best_params(tuning: Tuning, frame: pd.DataFrame, label: str) -> dict[str, Any]:
+    """The best trial's settings for a profile (the defaults if nothing beat them)."""
+    rows = frame[frame.profile == label]
+    ascending = OBJECTIVES[tuning.objective] == "minimize"
+    best = rows.sort_values(["objective", "censored"], ascending=[ascending, True]).iloc[0]
+    if best.trial == "defaults":
+        return {}
+    return {p.key: _plain(best[p.key]) for p in tuning.space}
+
+
+def _plain(x: Any) -> Any:
+    return x.item() if hasattr(x, "item") else x
+
+
+def _holdout(tuning: Tuning, ev: Evaluator, frame: pd.DataFrame) -> pd.DataFrame:
+    """Best vs defaults on the held-out seeds, paired by seed."""
+    from analysis.report import t_interval
+
+    seeds = range(tuning.holdout_seed, tuning.holdout_seed + tuning.holdout_replications)
+    rows = []
+    for label, profile in tuning.profiles:
+        best = best_params(tuning, frame, label)
+        base_vals, best_vals = ev.values([(profile, {}, seeds), (profile, best, seeds)])
+        diff = [b[0] - a[0] for a, b in zip(base_vals, best_vals, strict=True)]
+        n, mean, sd, lo, hi = t_interval(diff)
+        rows.append(
+            {
+                "profile": label,
+                "best": "defaults" if not best else ", ".join(f"{k}={v}" for k, v in best.items()),
+                "n": n,
+                "defaults_mean": float(np.mean([a[0] for a in base_vals])),
+                "best_mean": float(np.mean([b[0] for b in best_vals])),
+                "difference": mean,
+                "ci_low": lo,
+                "ci_high": hi,
+                "censored_defaults": sum(a[1] for a in base_vals),
+                "censored_best": sum(b[1] for b in best_vals),
+            }
+        )
+    return pd.DataFrame(rows)
+
+
+# -- report -------------------------------------------------------------------------------------
+
+
+def write_tuning_report(tuning: Tuning, out: Path, frame: pd.DataFrame, held: pd.DataFrame) -> None:
+    """best.toml, summary.md and the sensitivity plots."""
+    best = {label: best_params(tuning, frame, label) for label, _ in tuning.profiles}
+    text = (
+        "# Best recalculation settings per radio profile, as --set-ready keys.\n"
+        + tomli_w.dumps({label: {"set": params} for label, params in best.items()})
+    )
+    atomic_write(out / "best.toml", lambda f: f.write(text))
+    paths = _sensitivity_plots(tuning, out, frame)
+    lines = [
+        f"# Tuning: {tuning.name}",
+        "",
+        f"Objective: `{tuning.objective}` ({OBJECTIVES[tuning.objective]}), mean over "
+        f"{tuning.replications} search seeds (from {tuning.seed}); "
+        f"runs that never get there count at t_max and are flagged. Sampler: {tuning.sampler}, "
+        f"budget {tuning.budget} trials per profile. Held out: {tuning.holdout_replications} seeds "
+        f"from {tuning.holdout_seed}.",
+        "",
+        "## Held-out comparison: best vs the paper's defaults (paired by seed)",
+        "",
+        "| profile | best settings | defaults | best | difference (95 % CI) | censored d/b |",
+        "|---|---|---|---|---|---|",
+    ]
+    for _, r in held.iterrows():
+        lines.append(
+            f"| {r.profile} | {r.best} | {r.defaults_mean:.2f} | {r.best_mean:.2f} | "
+            f"{r.difference:+.2f} [{r.ci_low:+.2f}, {r.ci_high:+.2f}] | "
+            f"{r.censored_defaults}/{r.censored_best} |"
+        )
+    lines += ["", "## What the held-out runs say", ""]
+    for _, r in held.iterrows():
+        better = (r.ci_high < 0) if OBJECTIVES[tuning.objective] == "minimize" else (r.ci_low > 0)
+        worse = (r.ci_low > 0) if OBJECTIVES[tuning.objective] == "minimize" else (r.ci_high < 0)
+        if r.best == "defaults":
+            verdict = "no trial beat the defaults on the search seeds: the defaults stand."
+        elif better:
+            verdict = "the tuned settings are better on unseen seeds (the CI excludes 0)."
+        elif worse:
+            verdict = "the tuned settings are worse on unseen seeds: the search overfitted."
+        else:
+            verdict = (
+                "no significant difference on unseen seeds (the CI includes 0): a null result."
+            )
+        lines.append(f"- **{r.profile}**: {verdict}")
+    lines += ["", "## Sensitivity (search trials)", ""]
+    for p in tuning.space:
+        for label, _ in tuning.profiles:
+            rows = frame[(frame.profile == label) & (frame.trial != "defaults")]
+            if len(rows) > 2 and rows[p.key].nunique() > 1:
+                x = pd.to_numeric(rows[p.key].astype(float), errors="coerce")
+                rho = x.corr(rows.objective, method="spearman")
+                lines.append(f"- {label}, `{p.key}`: Spearman rho with the objective {rho:+.2f}")
+    lines += ["", "Plots: " + ", ".join(f"`plots/{p.name}`" for p in paths), ""]
+    lines += ["Every evaluated configuration: `trials.csv`; held-out runs: `holdout.csv`.", ""]
+    atomic_write(out / "summary.md", lambda f: f.write("\n".join(lines)))
+
+
+def _sensitivity_plots(tuning: Tuning, out: Path, frame: pd.DataFrame) -> list[Path]:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    paths = []
+    (out / "plots").mkdir(exist_ok=True)
+    for label, _ in tuning.profiles:
+        rows = frame[frame.profile == label]
+        trials = rows[rows.trial != "defaults"]
+        default = rows[rows.trial == "defaults"].objective.iloc[0]
+        n = len(tuning.space)
+        fig, axes = plt.subplots(1, n, figsize=(3.0 * n, 3.2), dpi=100, squeeze=False, sharey=True)
+        for ax, p in zip(axes[0], tuning.space, strict=True):
+            x = trials[p.key].astype(float) if p.choices is None else trials[p.key].astype(str)
+            ax.scatter(x, trials.objective, s=18, color="black", marker="o", label="trials")
+            ax.axhline(default, color="grey", ls="--", lw=1, label="defaults")
+            ax.set_xlabel(p.key.replace("recalc.", ""), fontsize=9)
+            ax.tick_params(labelsize=8)
+        axes[0][0].set_ylabel(tuning.objective + (" (s)" if "time" in tuning.objective else ""))
+        axes[0][0].legend(fontsize=8)
+        fig.suptitle(f"sensitivity: {label}", fontsize=10)
+        fig.tight_layout()
+        path = out / "plots" / f"sensitivity_{label.replace(' ', '_')}.png"
+        atomic_write(path, lambda f, fig=fig: fig.savefig(f, format="png"), binary=True)
+        plt.close(fig)
+        paths.append(path)
+    return paths
