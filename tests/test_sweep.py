@@ -1,6 +1,7 @@
 """Experiments and the sweep runner: validation, common random numbers, resume, Dask parity."""
 
 import json
+import os
 import signal
 import subprocess
 import sys
@@ -126,11 +127,14 @@ def test_killed_sweep_resumes_without_duplicates(tmp_path):
         "--workers",
         "1",
     ]
-    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    # Its own process group, so the kill takes the pool's workers too, as a crash would.
+    proc = subprocess.Popen(
+        cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True
+    )
     deadline = time.time() + 120
     while time.time() < deadline and len(list((out / "runs").glob("*.json"))) < 2:
         time.sleep(0.2)
-    proc.send_signal(signal.SIGKILL)
+    os.killpg(proc.pid, signal.SIGKILL)
     proc.wait()
     done = len(list((out / "runs").glob("*.json")))
     assert 2 <= done < 24
