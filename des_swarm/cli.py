@@ -78,6 +78,22 @@ def _parser() -> argparse.ArgumentParser:
     tn.add_argument("--scheduler", help="address of a Dask scheduler")
     tn.add_argument("--dask-local", action="store_true", help="start a dask LocalCluster")
     tn.add_argument("--quiet", action="store_true", help="no progress lines")
+    pl = sub.add_parser("plot", help="redraw every figure of a run from its output directory")
+    pl.add_argument("dir", help="run output directory (des-swarm run --out DIR)")
+    pl.add_argument("--out", metavar="FIGDIR", help="directory for the figures (default: DIR)")
+    an = sub.add_parser("animate", help="render a replay of a run to a GIF (or MP4 with ffmpeg)")
+    an.add_argument("dir", help="run output directory (des-swarm run --out DIR)")
+    an.add_argument(
+        "--out", metavar="FILE", help="video file, .gif or .mp4 (default: DIR/replay.gif)"
+    )
+    an.add_argument("--fps", type=int, default=15, help="frames per second (default 15)")
+    an.add_argument(
+        "--speed", type=float, default=6.0, help="simulated seconds per video second (default 6)"
+    )
+    an.add_argument(
+        "--dpi", type=int, default=100, help="frame resolution (default 100: 640 x 720)"
+    )
+    an.add_argument("--quiet", action="store_true", help="no progress bar")
     rp = sub.add_parser("report", help="(re)write the report of a sweep directory")
     rp.add_argument("dir", help="sweep output directory")
     sub.add_parser("keys", help="print every config key with its default and meaning")
@@ -165,6 +181,38 @@ def cmd_report(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_plot(args: argparse.Namespace) -> int:
+    """``des-swarm plot``: every figure of a run, from its directory alone."""
+    from .plotting import plot_run
+
+    try:
+        paths = plot_run(Path(args.dir), args.out)
+    except ValueError as exc:
+        raise ConfigError(str(exc)) from None
+    for path in paths:
+        print(f"  wrote {path}")
+    return 0
+
+
+def cmd_animate(args: argparse.Namespace) -> int:
+    """``des-swarm animate``: a replay of a run, from its directory alone."""
+    from .animate import animate
+
+    out = Path(args.out) if args.out else Path(args.dir) / "replay.gif"
+    try:
+        info = animate(
+            args.dir, out, fps=args.fps, speed=args.speed, dpi=args.dpi, progress=not args.quiet
+        )
+    except ValueError as exc:
+        raise ConfigError(str(exc)) from None
+    print(
+        f"  wrote {info.path}: {info.frames} frames, {info.frames / info.fps:.1f} s of video "
+        f"for {info.t_end:g} s simulated ({info.speed:g} x), from {info.source}, "
+        f"rendered in {info.render_seconds:.1f} s"
+    )
+    return 0
+
+
 def cmd_keys(args: argparse.Namespace) -> int:
     """``des-swarm keys``: the config reference as a Markdown table."""
     print("| key | default | meaning |")
@@ -182,6 +230,8 @@ def main(argv: list[str] | None = None) -> int:
         "sweep": cmd_sweep,
         "tune": cmd_tune,
         "report": cmd_report,
+        "plot": cmd_plot,
+        "animate": cmd_animate,
         "keys": cmd_keys,
     }
     try:
