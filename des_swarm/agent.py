@@ -17,6 +17,14 @@ phases of :mod:`des_swarm.clock`):
 * :meth:`Agent.receive`: take messages from the inbox as the channel
   delivers them; beacons update the neighbour table, maps are joined into M_i.
 
+:meth:`Agent.stop` (an agent failure, :mod:`des_swarm.faults`) interrupts
+every one of them with ``Process.interrupt``; each ends cleanly at its
+current ``yield``.
+
+With ``comm.relay = false`` the agent also keeps ``own``, the map of what it
+sensed or filled itself, and sends only that: the receivers still join it
+into their maps, but nothing travels further than one hop.
+
 A map merge, end to end: ``sensing`` writes M_i; ``map_exchange`` encodes the
 cells newer than ``peer_view[j]`` (:mod:`des_swarm.messages`) and hands them to
 the radio (:mod:`des_swarm.radio`); the channel delivers them to j's inbox;
@@ -36,7 +44,7 @@ from . import targeting
 from .circumnavigation import TRACK, Circumnavigator
 from .circumnavigation import Params as NavParams
 from .clock import CONTROL, DECIDE, SEND, SENSE, at_phase, seconds, ticks, until_next
-from .infomap import OCCUPIED, InformationMap, join, newer
+from .infomap import OCCUPIED, UNIDENTIFIED, InformationMap, join, newer
 from .messages import (
     BEACON,
     MAP,
@@ -45,7 +53,7 @@ from .messages import (
     decode_map,
     decode_shape,
     encode_beacon,
-    encode_map,
+    encode_map_packets,
     encode_shape,
 )
 from .recognition import (
@@ -106,6 +114,9 @@ class Agent:
         self.targets: list[TargetRecord] = []
         self.events: list[EventRecord] = []
         self.sensed_cells = 0  # cells this agent itself identified first (metrics)
+        self.redundant_cells = 0  # ... of which a teammate already knew (metrics)
+        # With relay off: what this agent sensed or filled itself, the only thing it sends.
+        self.own = None if cfg.comm.relay else InformationMap(sim.world.grid)
         cn = cfg.circumnavigation
         self.nav = (
             Circumnavigator(
@@ -131,12 +142,34 @@ class Agent:
             max_step=rc.max_step,
         )
         self.recognizers: dict[int, ObstacleRecognizer] = {}
-        self._following: int | None = None  # obstacle whose point chain is being fed
+        self._following: set[int] = set()  # obstacles whose point chains are being fed
         self._irregular: set[int] = set()
         self.shapes: dict[int, Circle | Polygon] = {}  # recognised, by obstacle id
         self.filled = np.zeros(sim.world.grid.shape, dtype=bool)  # cells this agent filled
-        for proc in (self.sensing, self.controller, self.beacons, self.map_exchange, self.receive):
-            self.env.process(proc())
+        self.processes = [
+            self.env.process(self._until_stopped(proc()))
+            for proc in (
+                self.sensing,
+                self.controller,
+                self.beacons,
+                self.map_exchange,
+                self.receive,
+            )
+        ]
+
+    @staticmethod
+    def _until_stopped(body):
+        """Run a process body until :meth:`stop` interrupts it; then end cleanly."""
+        try:
+            yield from body
+        except simpy.Interrupt:
+            return
+
+    def stop(self) -> None:
+        """The agent fails: interrupt every one of its processes (they end at once)."""
+        for proc in self.processes:
+            if proc.is_alive:
+                proc.interrupt("agent failed")
 
     # -- helpers ------------------------------------------------------------------------
     @property
@@ -161,47 +194,72 @@ class Agent:
         r_s = self.cfg.sensing.r_s
         sensors = self.sim.sensors
         while True:
-            p = self.p.copy()
-            self.sensed_cells += self.map.sense_disc(p, r_s)
             points, _, _, ids = sensors.obstacles(self.i, r_s, walls=False)
-            self.map.occupy(points)
+            self.sense(self.p.copy(), r_s, points)
             if self.cfg.recognition.enabled:
                 self.recognise(points, ids)
             yield at_phase(self.env, DECIDE)
             self.decide()
             yield until_next(self.env, period, SENSE)
 
+    def sense(self, p: np.ndarray, r_s: float, points: np.ndarray) -> None:
+        """Identify the disc of radius r_s round ``p`` and occupy the obstacle points (Sec. 4.2).
+
+        Also counts what was new: ``sensed_cells``, the disc cells new to M_i, and
+        ``redundant_cells``, those of them a teammate knew before this instant
+        (:class:`des_swarm.comm_metrics.TeamKnowledge`). The window watched is the
+        disc's square grown by one cell, so it holds the cell of every obstacle
+        point within r_s.
+        """
+        grid = self.sim.world.grid
+        rows, cols = grid.square(p, r_s + grid.cell)
+        unknown = self.map.m[rows, cols] == UNIDENTIFIED
+        fresh = self.map.sense_disc(p, r_s)
+        self.sensed_cells += fresh
+        identified = unknown & (self.map.m[rows, cols] != UNIDENTIFIED) if fresh else None
+        occupied = self.map.occupy(points)
+        if self.own is not None:
+            self.own.sense_disc(p, r_s)
+            self.own.occupy(points)
+        if fresh or occupied:
+            learnt = unknown & (self.map.m[rows, cols] != UNIDENTIFIED)
+            self.redundant_cells += self.sim.knowledge.sensed(
+                rows, cols, identified, learnt, self.env.now
+            )
+
     # -- obstacle recognition (Sec. 4.3) -------------------------------------------------------
     def recognise(self, points: np.ndarray, ids: np.ndarray) -> None:
-        """Feed the points of the obstacle being circumnavigated to its recognizer; fill on success.
+        """Feed sensed obstacle points to the recognizers; fill an obstacle once recognised.
 
-        "During circumnavigation, all sensed points are stored" (Sec. 4.3): only
-        while the navigation mode is FOLLOW or ROUND, and only the points of that
-        obstacle. When the agent leaves, the point chain is broken but the memory
-        kept (Remark 1), so a later visit continues the same recognition.
+        "During circumnavigation, all sensed points are stored" (Sec. 4.3): while
+        the navigation mode is FOLLOW or ROUND, the closest point of every
+        obstacle within r_s goes to that obstacle's recognizer, not only the one
+        being followed, so a lap round an obstacle that passes near another
+        still completes. A recognizer whose obstacle is out of sensing range, or
+        whose agent stopped circumnavigating, has its point chain broken but
+        keeps its memory (Remark 1), so a later visit continues the recognition.
         """
         nav = self.nav
-        k = nav.obstacle if nav is not None and nav.mode != TRACK else None
-        if self._following is not None and self._following != k:
-            self.recognizers[self._following].interrupt()
-        self._following = k
-        if k is None:
-            return
-        if k in self.shapes:
-            self._fill(k)  # the paper's polygon fill grows as the ring of occupied cells closes
-            return
-        rec = self.recognizers.setdefault(k, ObstacleRecognizer(self._recognition))
-        for point in points[ids == k]:
-            shape = rec.add(point)
-            if shape is not None:
-                self.shapes[k] = shape
-                cells = self._fill(k)
-                self._event("recognised", k, f"{type(shape).__name__.lower()} {cells} cells")
-                if self.cfg.recognition.share_shapes:
-                    self.radio.send(SHAPE, encode_shape(k, shape))
-        if rec.kind == "irregular" and k not in self._irregular:
-            self._irregular.add(k)
-            self._event("irregular", k, "not recognised (Remark 2)")
+        fed = set(ids.tolist()) if nav is not None and nav.mode != TRACK else set()
+        for j in self._following - fed:
+            self.recognizers[j].interrupt()
+        self._following = fed
+        for k in sorted(fed):
+            if k in self.shapes:
+                self._fill(k)  # the paper's polygon fill grows as the ring of occupied cells closes
+                continue
+            rec = self.recognizers.setdefault(k, ObstacleRecognizer(self._recognition))
+            for point in points[ids == k]:
+                shape = rec.add(point)
+                if shape is not None:
+                    self.shapes[k] = shape
+                    cells = self._fill(k)
+                    self._event("recognised", k, f"{type(shape).__name__.lower()} {cells} cells")
+                    if self.cfg.recognition.share_shapes:
+                        self.radio.send(SHAPE, encode_shape(k, shape))
+            if rec.kind == "irregular" and k not in self._irregular:
+                self._irregular.add(k)
+                self._event("irregular", k, "not recognised (Remark 2)")
 
     def _fill(self, k: int, shared: bool = False) -> int:
         """Mark the inside of recognised obstacle ``k`` occupied; returns the cells newly marked."""
@@ -213,7 +271,10 @@ class Agent:
             mask = polygon_vertex_cells(grid.xc, grid.yc, shape)
         else:
             mask = polygon_cells(self.map.m == OCCUPIED, grid.xc, grid.yc, shape)
+        if self.own is not None and not shared:
+            self.own.occupy_mask(mask)
         mask &= self.map.m != OCCUPIED
+        self.sim.knowledge.learnt(mask, self.env.now)
         self.filled |= mask
         return self.map.occupy_mask(mask)
 
@@ -330,8 +391,13 @@ class Agent:
             yield until_next(self.env, period, SEND)
 
     def send_map(self, j: int, now: int, refresh: int | None) -> None:
-        """Encode and queue the map message for peer ``j`` (delta or full, ``comm.map_policy``)."""
-        mine = self.map.m
+        """Encode and queue the map message for peer ``j`` (delta or full, ``comm.map_policy``).
+
+        What is sent is M_i, or with ``comm.relay = false`` only the cells this
+        agent sensed or filled itself. A message larger than ``radio.mtu`` goes
+        as several packets of row bands (:func:`encode_map_packets`).
+        """
+        mine = self.map.m if self.own is None else self.own.m
         view = self.peer_view.setdefault(j, np.zeros_like(mine))
         full = self.cfg.comm.map_policy == "full" or (
             refresh is not None and now - self._last_full.get(j, -refresh) >= refresh
@@ -348,13 +414,20 @@ class Agent:
         if len(rows) == 0:
             return
         r0, r1 = int(rows[0]), int(rows[-1]) + 1
-        self.radio.send(MAP, encode_map(region[r0:r1], r0), dest=j)
+        packets = encode_map_packets(region[r0:r1], r0, self.radio.max_payload)
+        for k, payload in enumerate(packets):
+            self.radio.send(MAP, payload, dest=j, part=k, parts=len(packets))
         view[r0:r1] = join(view[r0:r1], region[r0:r1])
 
     def receive(self):
         """SimPy process: handle each delivered message."""
         while True:
-            msg = yield self.inbox.get()
+            get = self.inbox.get()
+            try:
+                msg = yield get
+            except simpy.Interrupt:
+                get.cancel()  # leave no pending request in the inbox
+                raise
             self._heard[msg.sender] = self.env.now
             if msg.kind == BEACON:
                 t, p, target = decode_beacon(msg.payload)

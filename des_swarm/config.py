@@ -92,7 +92,12 @@ class AgentsConfig:
 class SimConfig:
     """Time keeping and stopping."""
 
-    seed: int = _f(0, "seed of the run (placement and radio streams are spawned from it)")
+    seed: int = _f(
+        0,
+        "seed of the run (placement and radio streams are spawned from it)",
+        lambda x: x >= 0,
+        "an integer >= 0",
+    )
     dt: float = _f(0.01, "physics step (s)", *_pos)
     t_max: float = _f(120.0, "end of the run (s) if the map is not complete before", *_pos)
     control_period: float = _f(0.01, "controller period (s); must be a multiple of dt", *_pos)
@@ -128,9 +133,9 @@ class ControlConfig:
     c1_alpha: float = _f(60.0, "c_1^alpha", *_pos)
     c1_beta: float = _f(60.0, "c_1^beta", *_pos)
     c1_gamma: float = _f(30.0, "c_1^gamma", *_pos)
-    c2_alpha: float | None = _f(None, "c_2^alpha (default 2 sqrt(c_1^alpha))")
-    c2_beta: float | None = _f(None, "c_2^beta (default 2 sqrt(c_1^beta))")
-    c2_gamma: float | None = _f(None, "c_2^gamma (default 2 sqrt(c_1^gamma))")
+    c2_alpha: float | None = _f(None, "c_2^alpha (default 2 sqrt(c_1^alpha))", *_pos)
+    c2_beta: float | None = _f(None, "c_2^beta (default 2 sqrt(c_1^beta))", *_pos)
+    c2_gamma: float | None = _f(None, "c_2^gamma (default 2 sqrt(c_1^gamma))", *_pos)
     u_max: float = _f(8.0, "bound on |u_gamma| (m/s^2), Sec. 5", *_pos)
 
 
@@ -225,12 +230,21 @@ class RecognitionConfig:
 
 @dataclass(frozen=True)
 class RadioConfig:
-    """The radio every agent carries; the paper's ideal exchange within r_c is the default."""
+    """The radio every agent carries; the paper's ideal exchange within r_c is the default.
+
+    Loss models (``loss_model``, :mod:`des_swarm.links`): ``bernoulli`` uses
+    ``loss``; ``distance`` the log-distance path loss and logistic PER curve
+    (``path_loss_exponent`` ... ``per_slope``); ``gilbert_elliott`` the
+    two-state bursty channel (``ge_*``). ``line_of_sight``, ``medium`` and
+    ``mtu`` apply with every loss model.
+    """
 
     range: float = _f(40.0, "communication range r_c (m); 0 = no communication", *_nonneg)
     bandwidth: float = _f(math.inf, "bit rate (bit/s); inf = instantaneous", *_pos)
     latency: float = _f(0.0, "propagation and processing delay per message (s)", *_nonneg)
-    loss: float = _f(0.0, "probability that a receiver loses a message", *_unit)
+    loss: float = _f(
+        0.0, "probability that a receiver loses a message (loss_model 'bernoulli')", *_unit
+    )
     queue_capacity: int = _f(
         64,
         "messages waiting for the air at a transmitter; more are dropped ('queue')",
@@ -238,6 +252,60 @@ class RadioConfig:
         "an integer >= 1",
     )
     header_bytes: int = _f(16, "link-layer header added to every message (bytes)", *_nonneg)
+    loss_model: str = _f(
+        "bernoulli",
+        "'bernoulli': independent loss 'loss'; 'distance': log-distance path loss and a "
+        "logistic PER(SNR); 'gilbert_elliott': two-state bursty loss per directed link",
+        lambda x: x in ("bernoulli", "distance", "gilbert_elliott"),
+        "'bernoulli', 'distance' or 'gilbert_elliott'",
+    )
+    tx_power_dbm: float = _f(0.0, "'distance': transmit power P_tx (dBm)")
+    reference_distance: float = _f(1.0, "'distance': reference distance d_0 (m)", *_pos)
+    reference_loss_db: float = _f(
+        40.0, "'distance': path loss PL(d_0) at the reference distance (dB; ~free space, 2.4 GHz)"
+    )
+    path_loss_exponent: float = _f(
+        3.0, "'distance': path-loss exponent n (2 free space, 2.7-4 cluttered)", *_pos
+    )
+    noise_dbm: float = _f(-100.0, "'distance': noise floor at the receiver (dBm)")
+    snr_50_db: float = _f(
+        12.0, "'distance': SNR (dB) at which half the packets are lost (defaults: ~40 m)"
+    )
+    per_slope: float = _f(1.0, "'distance': steepness of the logistic PER(SNR) curve (1/dB)", *_pos)
+    ge_p_good_to_bad: float = _f(
+        0.01, "'gilbert_elliott': P(good -> bad) per reception attempt", *_unit
+    )
+    ge_p_bad_to_good: float = _f(
+        0.1,
+        "'gilbert_elliott': P(bad -> good) per reception attempt (mean burst 1/p)",
+        lambda x: 0 < x <= 1,
+        "a number in (0, 1]",
+    )
+    ge_loss_good: float = _f(0.0, "'gilbert_elliott': loss probability in the good state", *_unit)
+    ge_loss_bad: float = _f(1.0, "'gilbert_elliott': loss probability in the bad state", *_unit)
+    line_of_sight: bool = _f(
+        False, "an obstacle on the segment sender -> receiver blocks the reception ('blocked')"
+    )
+    medium: str = _f(
+        "per_agent",
+        "'per_agent': every transmitter has its own channel; 'shared': carrier sense, "
+        "radios within range share the air",
+        lambda x: x in ("per_agent", "shared"),
+        "'per_agent' or 'shared'",
+    )
+    mtu: float = _f(
+        math.inf,
+        "largest message on the air (bytes, header included); larger map messages are "
+        "split into row bands; inf = no splitting",
+        *_pos,
+    )
+
+    def __post_init__(self) -> None:
+        if not self.mtu > self.header_bytes:
+            raise ConfigError(
+                f"radio.mtu = {self.mtu:g} leaves no room for a payload after "
+                f"radio.header_bytes = {self.header_bytes}; allowed: a number > header_bytes"
+            )
 
 
 @dataclass(frozen=True)
@@ -257,6 +325,11 @@ class CommConfig:
         "with 'delta', resend the whole map to each peer this often (s); 0 = never",
         *_nonneg,
     )
+    relay: bool = _f(
+        True,
+        "send everything the map holds, learnt from others too (multi-hop relay); "
+        "false: only cells the agent sensed or filled itself",
+    )
 
 
 @dataclass(frozen=True)
@@ -270,6 +343,54 @@ class MetricsConfig:
     snapshots: tuple[float, ...] = _f(
         (), "times (s) at which the team map is kept for snapshots.png (Fig. 7 style)"
     )
+    replay_period: float = _f(
+        0.0, "sampling period (s) of replay.npz for des-swarm animate; 0 = off", *_nonneg
+    )
+
+
+@dataclass(frozen=True)
+class FaultsConfig:
+    """Scheduled degradation (:mod:`des_swarm.faults`); all empty by default."""
+
+    blackouts: tuple[tuple[float, float], ...] = _f(
+        (), "[[t_start, t_end], ...] (s): every radio is off for t_start <= t < t_end"
+    )
+    radio_failures: tuple[tuple[int, float], ...] = _f(
+        (), "[[agent, t], ...]: that agent's radio dies at t (s) and never comes back"
+    )
+    agent_failures: tuple[tuple[int, float], ...] = _f(
+        (),
+        "[[agent, t], ...]: the agent stops at t (s): processes end, radio dies, it holds "
+        "position as an obstacle",
+    )
+
+
+def _check_faults(cfg: Config) -> None:
+    """Agent indices exist, times are >= 0, windows are non-empty, each agent listed once."""
+    n = cfg.agents.count
+    for i, (t0, t1) in enumerate(cfg.faults.blackouts):
+        if not 0 <= t0 < t1:
+            raise ConfigError(
+                f"faults.blackouts[{i}] = [{t0:g}, {t1:g}] is not a window; "
+                "allowed: [t_start, t_end] with 0 <= t_start < t_end"
+            )
+    for name in ("radio_failures", "agent_failures"):
+        seen: set[int] = set()
+        for i, (agent, t) in enumerate(getattr(cfg.faults, name)):
+            key = f"faults.{name}[{i}]"
+            if not 0 <= agent < n:
+                raise ConfigError(
+                    f"{key} = [{agent}, {t:g}] names agent {agent}; allowed: an agent "
+                    f"index 0 .. {n - 1} (agents.count = {n})"
+                )
+            if not t >= 0:
+                raise ConfigError(f"{key} = [{agent}, {t:g}] has t < 0; allowed: t >= 0 (s)")
+            if agent in seen:
+                raise ConfigError(
+                    f"{key} = [{agent}, {t:g}] lists agent {agent} again; allowed: each agent "
+                    "at most once"
+                )
+            seen.add(agent)
 
 
 @dataclass(frozen=True)
@@ -288,6 +409,7 @@ class Config:
     radio: RadioConfig = field(default_factory=RadioConfig)
     comm: CommConfig = field(default_factory=CommConfig)
     metrics: MetricsConfig = field(default_factory=MetricsConfig)
+    faults: FaultsConfig = field(default_factory=FaultsConfig)
 
     def __post_init__(self) -> None:
         _check_cross_fields(self)
@@ -437,6 +559,7 @@ def _check_cross_fields(cfg: Config) -> None:
             f"agents.start has {len(cfg.agents.start)} positions but agents.count = "
             f"{cfg.agents.count}; allowed: one [x, y] per agent"
         )
+    _check_faults(cfg)
 
 
 def _check_obstacle(ob: ObstacleSpec, key: str, w: WorldConfig) -> None:
@@ -473,15 +596,18 @@ def _check_obstacle(ob: ObstacleSpec, key: str, w: WorldConfig) -> None:
 
 
 def _is_convex(vertices: tuple[tuple[float, float], ...]) -> bool:
+    """Every turn in the same sense, and one full turn in all (a star turns twice)."""
     n = len(vertices)
     signs = set()
+    total = 0.0
     for i in range(n):
         (ax, ay), (bx, by), (cx, cy) = vertices[i], vertices[(i + 1) % n], vertices[(i + 2) % n]
         cross = (bx - ax) * (cy - by) - (by - ay) * (cx - bx)
         if abs(cross) < 1e-12:
             return False
         signs.add(cross > 0)
-    return len(signs) == 1
+        total += math.atan2(cross, (bx - ax) * (cx - bx) + (by - ay) * (cy - by))
+    return len(signs) == 1 and abs(abs(total) - 2 * math.pi) < 1e-6
 
 
 def parse_value(text: str) -> Any:

@@ -32,8 +32,10 @@ def sigma_1(z: np.ndarray) -> np.ndarray:
 
 def bump(z: np.ndarray, h: float) -> np.ndarray:
     """Bump function rho_h, eq. (4)."""
-    # Clipping the cosine's argument to [0, pi] gives 1 below h and 0 from 1 on.
-    return 0.5 * (1.0 + np.cos(np.pi * np.clip((np.asarray(z) - h) / (1.0 - h), 0.0, 1.0)))
+    # Clipping the cosine's argument to [0, pi] gives 1 below h and 0 from 1 on
+    # (minimum/maximum: np.clip costs more per call on the small arrays here).
+    s = np.minimum(np.maximum((np.asarray(z) - h) / (1.0 - h), 0.0), 1.0)
+    return 0.5 * (1.0 + np.cos(np.pi * s))
 
 
 def phi(z: np.ndarray, d: float, h: float) -> np.ndarray:

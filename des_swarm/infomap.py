@@ -69,8 +69,10 @@ class InformationMap:
         if len(points) == 0:
             return 0
         r, c = self.grid.cell_of(points)
-        fresh = int(np.count_nonzero(self.m[r, c] != OCCUPIED))
-        self.m[r, c] = OCCUPIED
+        cells = np.unique(r * self.grid.nx + c)
+        flat = self.m.reshape(-1)
+        fresh = int(np.count_nonzero(flat[cells] != OCCUPIED))
+        flat[cells] = OCCUPIED
         return fresh
 
     def occupy_mask(self, mask: np.ndarray) -> int:

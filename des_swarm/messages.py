@@ -8,7 +8,11 @@ robot would send:
   teammates' target selection (eq. 16) and recalculation criteria;
 * ``map``: a region of rows of the sender's information map, holding only
   the cells the receiver is not known to have (a delta) or all known cells.
-  Two bit-planes (identified, occupied), ``numpy.packbits`` and zlib;
+  Two bit-planes (identified, occupied), ``numpy.packbits`` and zlib.
+  Over a radio with an MTU (``radio.mtu``) a map message that does not fit
+  is split into row bands (:func:`encode_map_packets`), each a complete map
+  message that the receiver can apply on its own; the lattice join makes
+  any subset of them safe to apply;
 * ``shape`` (optional, ``recognition.share_shapes``): a recognised obstacle,
   a circle in 15 bytes, a polygon in 3 + 8 per vertex.
 
@@ -41,13 +45,15 @@ class Message:
     """One transmission.
 
     Attributes:
-        kind: ``BEACON`` or ``MAP``.
+        kind: ``BEACON``, ``MAP`` or ``SHAPE``.
         sender: Agent id of the sender.
         seq: Sender's running message number.
         payload: The encoded content.
         size: Bytes on the air: link header plus payload.
         t_sent: Tick at which the sender handed it to its radio.
         dest: Receiver's id, or ``None`` for a broadcast.
+        part: Index of this packet among the ``parts`` a map message was split into.
+        parts: Number of packets of that map message (1: not split).
     """
 
     kind: str
@@ -57,6 +63,8 @@ class Message:
     size: int
     t_sent: int
     dest: int | None = None
+    part: int = 0
+    parts: int = 1
 
 
 def encode_beacon(t: float, p: np.ndarray, target: np.ndarray) -> bytes:
@@ -86,6 +94,46 @@ def decode_map(payload: bytes) -> tuple[slice, np.ndarray]:
     region[planes[0]] = IDENTIFIED
     region[planes[1]] = OCCUPIED
     return slice(r0, r0 + rows), region
+
+
+def encode_map_packets(region: np.ndarray, first_row: int, max_payload: float) -> list[bytes]:
+    """Map payloads for ``region``, split into row bands of at most ``max_payload`` bytes.
+
+    One payload if the whole region fits. Otherwise bands are cut greedily from
+    the top: rows with nothing to tell are skipped, and each band is the longest
+    run of rows that fits (bisection on the band length, since compression
+    makes the size unpredictable), trimmed of trailing empty rows. One row is
+    the smallest band: a row that alone exceeds ``max_payload`` is sent as it is.
+    """
+    whole = encode_map(region, first_row)
+    if len(whole) <= max_payload:
+        return [whole]
+    telling = region.any(axis=1)
+    n = len(region)
+    out: list[bytes] = []
+    r = 0
+    while r < n:
+        while r < n and not telling[r]:
+            r += 1
+        if r == n:
+            break
+        lo, hi = 1, n - r  # a band of lo rows is accepted; hi is the longest possible
+        payload = encode_map(region[r : r + 1], first_row + r)
+        while lo < hi:
+            mid = (lo + hi + 1) // 2
+            trial = encode_map(region[r : r + mid], first_row + r)
+            if len(trial) <= max_payload:
+                lo, payload = mid, trial
+            else:
+                hi = mid - 1
+        end = r + lo
+        while not telling[end - 1]:
+            end -= 1
+        if end < r + lo:
+            payload = encode_map(region[r:end], first_row + r)
+        out.append(payload)
+        r += lo
+    return out
 
 
 def encode_shape(obstacle: int, shape: Circle | Polygon) -> bytes:

@@ -1,5 +1,9 @@
 """What a run measures: the team's coverage over time, safety margins, traffic.
 
+The communication metrics (connectivity, age of information, map lag,
+redundant sensing) are computed by :mod:`des_swarm.comm_metrics` in the same
+samples.
+
 The recorder samples in the RECORD phase, first in each instant, so a sample
 at t sees the state at t. Safety extremes are updated after every physics
 step. It emits plain records (dicts); pandas lives at the edge
@@ -12,6 +16,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from . import comm_metrics
 from .clock import RECORD, at_phase, seconds, ticks, until_next
 from .infomap import join_all
 
@@ -71,6 +76,9 @@ class Recorder:
             }
             for a in sim.agents:
                 row[f"coverage_{a.i}"] = a.map.known_fraction()
+            row |= comm_metrics.sample(
+                ch.links(), ch.heard, t, self.team, [a.map.m for a in sim.agents]
+            )
             self.rows.append(row)
             while self._snap_ticks and self._snap_ticks[0] <= sim.env.now:
                 self.snapshots[seconds(self._snap_ticks.pop(0))] = self.team.copy()
@@ -92,6 +100,15 @@ class Recorder:
         out = float(np.maximum(b[0] - sim.p, sim.p - b[1]).max())
         self.max_outside = max(self.max_outside, out)
         self.distance += np.hypot(step[:, 0], step[:, 1])
+
+    def comm_summary(self) -> dict[str, Any]:
+        """The run's communication metrics (:func:`des_swarm.comm_metrics.summarise`)."""
+        agents = self.sim.agents
+        return comm_metrics.summarise(
+            self.rows,
+            sum(a.sensed_cells for a in agents),
+            sum(a.redundant_cells for a in agents),
+        )
 
     def time_to(self, level: int) -> float | None:
         """First sampled time at which coverage reached ``level`` percent, or ``None``."""

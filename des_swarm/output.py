@@ -113,12 +113,14 @@ def write_run(result: Result, out: str | Path, figures: bool = True) -> Path:
     atomic_write(out / "events.csv", _csv(events_frame(result)))
     atomic_write(out / "tracks.csv", _csv(tracks_frame(result)))
     atomic_write(out / "maps.npz", lambda f: np.savez_compressed(f, **result.maps), binary=True)
+    if result.replay:
+        atomic_write(
+            out / "replay.npz", lambda f: np.savez_compressed(f, **result.replay), binary=True
+        )
     if figures:
-        from .plotting import plot_map, plot_snapshots, snapshot_times
+        from .plotting import plot_run
 
-        atomic_write(out / "map.png", lambda f: plot_map(result, f), binary=True)
-        if snapshot_times(result.maps):
-            atomic_write(out / "snapshots.png", lambda f: plot_snapshots(result, f), binary=True)
+        plot_run(result, out)
     summary = _jsonable(result.summary)
     atomic_write(out / "summary.json", lambda f: json.dump(summary, f, indent=2))
     return out

@@ -5,46 +5,97 @@ A message's life, in SimPy terms:
 1. :meth:`Radio.send` puts it in the sender's transmit queue, a
    ``simpy.Store``; if ``radio.queue_capacity`` messages already wait for the
    air, it is dropped instead (reason ``queue``): a radio drops, it never
-   blocks its agent.
+   blocks its agent. A radio that is off (a blackout, a failed radio, see
+   :mod:`des_swarm.faults`) drops it at once (``blackout``, ``radio_failed``).
 2. The radio's transmitter process takes messages one at a time (FIFO) and
    holds the air for ``size * 8 / bandwidth`` seconds: queueing behind
-   earlier messages is the wait in the store.
+   earlier messages is the wait in the store. With ``radio.medium =
+   "shared"`` it first waits for the air (:meth:`Channel.acquire`, carrier
+   sense). A transmission during which the sender's radio is off at any
+   moment is dropped.
 3. After ``latency`` more seconds the channel delivers it, in the RADIO phase
-   of that instant (:mod:`des_swarm.clock`): each addressed receiver that is
-   within ``radio.range`` of the sender *at delivery time* and is not hit by
-   the loss model gets it in its inbox (another ``simpy.Store``); the others
-   are logged as dropped (``out_of_range`` or ``lost``).
+   of that instant (:mod:`des_swarm.clock`): each addressed receiver whose
+   radio is on, that is within ``radio.range`` of the sender *at delivery
+   time*, in line of sight (``radio.line_of_sight``) and not hit by the link
+   model gets it in its inbox (another ``simpy.Store``); the others are logged
+   as dropped, with the first reason that applies in the order ``blackout`` /
+   ``radio_failed``, ``out_of_range``, ``blocked``, ``lost``.
 
 With ``bandwidth = inf`` and ``latency = 0`` a message sent at t arrives at t:
 the paper's instantaneous exchange within r_c.
 
+**Shared medium.** With ``"per_agent"`` every transmitter has its own
+channel. With ``"shared"`` the channel arbitrates the air by perfect carrier
+sense: a transmitter may start only while no other radio within
+``radio.range`` of it is transmitting, and then holds the air for every
+radio in its range. The channel keeps the set of radios on the air and a
+FIFO of radios waiting; :meth:`Channel.acquire` grants at once if the
+neighbourhood is quiet, and each :meth:`Channel.release` re-examines the
+waiters in request order and grants every one whose neighbourhood is now
+quiet (marking it on the air at once, so two grants in one instant cannot
+overlap). A radio that has just finished re-queues behind the waiters, so
+neighbours with backlogs take turns and share the bit rate. Hidden-terminal
+collisions are not modelled (sensing is perfect), obstacles do not hide a
+carrier, and arbitration uses the positions at the instant of the request
+or release. With infinite bandwidth a transmission takes no time and never
+waits.
+
 Extension point: a :class:`LinkModel` decides loss per (sender, receiver,
-message); :class:`Bernoulli` is the paper-free default.
+message); the models live in :mod:`des_swarm.links`.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Protocol
+from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 import simpy
 
 from .clock import RADIO, PhasedTimeout, seconds, ticks
 from .config import RadioConfig
+from .links import Bernoulli, make_link
 from .messages import Message
+
+if TYPE_CHECKING:
+    from .faults import Faults
+    from .world import World
 
 DELIVERED = "delivered"
 DROPPED = "dropped"
 OUT_OF_RANGE = "out_of_range"
 LOST = "lost"
 QUEUE = "queue"
+BLOCKED = "blocked"
+BLACKOUT = "blackout"
+RADIO_FAILED = "radio_failed"
+
+__all__ = [
+    "BLACKOUT",
+    "BLOCKED",
+    "DELIVERED",
+    "DROPPED",
+    "LOST",
+    "OUT_OF_RANGE",
+    "QUEUE",
+    "RADIO_FAILED",
+    "Bernoulli",
+    "Channel",
+    "LinkModel",
+    "MessageRecord",
+    "Radio",
+]
 
 
 @dataclass(frozen=True, slots=True)
 class MessageRecord:
-    """One row of messages.csv: what became of a message at one receiver."""
+    """One row of messages.csv: what became of a message (or packet) at one receiver.
+
+    ``part`` / ``parts``: a map message split at ``radio.mtu`` travels as
+    ``parts`` packets, each a message of its own (own ``seq``); 0 / 1 otherwise.
+    """
 
     t_sent: float
     t_end: float
@@ -56,35 +107,26 @@ class MessageRecord:
     outcome: str
     reason: str
     latency: float
+    part: int = 0
+    parts: int = 1
 
 
 class LinkModel(Protocol):
     """Decides whether a receiver loses a message.
 
-    Required method: ``lost(distance, message) -> bool``. It may keep state
-    (bursty models) and must draw randomness only from the generator it was
-    built with.
+    Required method: ``lost(distance, message, receiver) -> bool``, called once
+    per addressed receiver of every delivered message. It may keep state
+    (bursty models keep one per receiver) and must draw randomness only from
+    the generator it was built with.
     """
 
-    def lost(self, distance: float, message: Message) -> bool:
+    def lost(self, distance: float, message: Message, receiver: int) -> bool:
         """Whether this reception is lost."""
         ...
 
 
-class Bernoulli:
-    """Independent loss with a fixed probability per reception."""
-
-    def __init__(self, p: float, rng: np.random.Generator):
-        self.p = p
-        self.rng = rng
-
-    def lost(self, distance: float, message: Message) -> bool:
-        """Lose with probability ``p`` (a draw is made even when p is 0 or 1: fixed streams)."""
-        return bool(self.rng.random() < self.p)
-
-
 class Channel:
-    """The shared medium: knows where the radios are and delivers what they send.
+    """The medium: knows where the radios are, delivers what they send, arbitrates the air.
 
     Args:
         env: The environment.
@@ -92,6 +134,8 @@ class Channel:
         positions: The team's position array (n, 2), updated in place by the physics.
         seed: Seed sequence from which each transmitter's loss stream is spawned.
         log: Whether to keep a :class:`MessageRecord` per reception.
+        world: Obstacle geometry, needed for ``radio.line_of_sight``.
+        faults: The schedule of blackouts and failures (default: none).
     """
 
     def __init__(
@@ -101,7 +145,11 @@ class Channel:
         positions: np.ndarray,
         seed: np.random.SeedSequence,
         log: bool = True,
+        world: World | None = None,
+        faults: Faults | None = None,
     ):
+        if cfg.line_of_sight and world is None:
+            raise ValueError("radio.line_of_sight needs the world's obstacles: pass world=")
         self.env = env
         self.cfg = cfg
         self.positions = positions
@@ -114,11 +162,19 @@ class Channel:
         self.delivered = 0
         self.dropped = 0
         self._range2 = cfg.range * cfg.range
+        self.world = world if cfg.line_of_sight else None
+        self.faults = faults if faults is not None and faults.affects_radios else None
+        n = len(positions)
+        self.heard = np.full((n, n), -np.inf)
+        """``heard[i, j]``: time (s) agent i last received a message from j (-inf: never)."""
+        self.shared = cfg.medium == "shared"
+        self._on_air: set[int] = set()
+        self._waiting: list[tuple[int, simpy.Event]] = []
 
     def attach(self, owner: int, inbox: simpy.Store) -> Radio:
         """Give agent ``owner`` a radio whose receptions go to ``inbox``."""
         rng = np.random.default_rng(self._seed.spawn(1)[0])
-        radio = Radio(self, owner, inbox, Bernoulli(self.cfg.loss, rng))
+        radio = Radio(self, owner, inbox, make_link(self.cfg, rng))
         self.radios.append(radio)
         return radio
 
@@ -128,20 +184,65 @@ class Channel:
             return [msg.dest]
         return [r.owner for r in self.radios if r.owner != msg.sender]
 
+    def radio_state(self, i: int, now: int) -> str:
+        """``""`` if agent i's radio works at tick ``now``, else why not (a drop reason)."""
+        return self.faults.radio_state(i, now) if self.faults is not None else ""
+
+    def cut(self, i: int, t0: int, t1: int) -> str:
+        """``""`` if radio i stayed on through ticks ``[t0, t1)``, else why it did not."""
+        return self.faults.cut(i, t0, t1) if self.faults is not None else ""
+
+    def blocked(self, src: int, rxs: Sequence[int] | np.ndarray) -> np.ndarray:
+        """Line of sight: whether an obstacle lies between ``src`` and each of ``rxs``."""
+        p = self.positions
+        if self.world is None or len(rxs) == 0:
+            return np.zeros(len(rxs), dtype=bool)
+        return self.world.segments_blocked(np.broadcast_to(p[src], (len(rxs), 2)), p[rxs])
+
+    def links(self) -> np.ndarray:
+        """Who can hear whom now: (n, n) bool, symmetric, False on the diagonal.
+
+        Both radios on, closer than ``radio.range`` and, with
+        ``radio.line_of_sight``, no obstacle in between: the same tests
+        :meth:`deliver` applies, without the link model's random loss.
+        """
+        p, now = self.positions, self.env.now
+        d = p[None, :, :] - p[:, None, :]
+        adj = (d * d).sum(axis=2) < self._range2
+        np.fill_diagonal(adj, False)
+        if self.faults is not None:
+            up = self.faults.radios_up(now)
+            adj &= up[:, None] & up[None, :]
+        if self.world is not None:
+            i, j = np.nonzero(np.triu(adj))
+            if len(i):
+                cut = self.world.segments_blocked(p[i], p[j])
+                adj[i[cut], j[cut]] = adj[j[cut], i[cut]] = False
+        return adj
+
     def deliver(self, msg: Message, link: LinkModel) -> None:
-        """Hand ``msg`` to every addressed receiver in range that does not lose it."""
+        """Hand ``msg`` to every addressed receiver that can hear it and does not lose it."""
         now = self.env.now
         p = self.positions
         src = p[msg.sender]
-        for rx in self.receivers(msg):
+        rxs = self.receivers(msg)
+        blocked = self.blocked(msg.sender, rxs) if self.world is not None else None
+        faults = self.faults
+        for k, rx in enumerate(rxs):
             d2 = float((p[rx, 0] - src[0]) ** 2 + (p[rx, 1] - src[1]) ** 2)
-            lost = link.lost(math.sqrt(d2), msg)
-            if d2 >= self._range2:
+            lost = link.lost(math.sqrt(d2), msg, rx)  # drawn for every receiver: fixed streams
+            off = faults.radio_state(rx, now) if faults is not None else ""
+            if off:
+                self.drop(msg, rx, off, now)
+            elif d2 >= self._range2:
                 self.drop(msg, rx, OUT_OF_RANGE, now)
+            elif blocked is not None and blocked[k]:
+                self.drop(msg, rx, BLOCKED, now)
             elif lost:
                 self.drop(msg, rx, LOST, now)
             else:
                 self.delivered += 1
+                self.heard[rx, msg.sender] = seconds(now)
                 self._log(msg, rx, DELIVERED, "", now)
                 self.radios[rx].inbox.put(msg)
 
@@ -149,6 +250,11 @@ class Channel:
         """Record that ``rx`` did not get ``msg``."""
         self.dropped += 1
         self._log(msg, rx, DROPPED, reason, now)
+
+    def drop_all(self, msg: Message, reason: str) -> None:
+        """Record that no addressed receiver got ``msg`` (dropped at the transmitter)."""
+        for rx in self.receivers(msg):
+            self.drop(msg, rx, reason, self.env.now)
 
     def _log(self, msg: Message, rx: int, outcome: str, reason: str, now: int) -> None:
         if self.log_enabled:
@@ -164,8 +270,40 @@ class Channel:
                     outcome,
                     reason,
                     seconds(now - msg.t_sent),
+                    msg.part,
+                    msg.parts,
                 )
             )
+
+    # -- the shared medium (carrier sense) ------------------------------------------------
+    def acquire(self, owner: int) -> simpy.Event:
+        """Event that succeeds when ``owner`` holds the air (``radio.medium = "shared"``)."""
+        grant = self.env.event()
+        self._waiting.append((owner, grant))
+        self._grant()
+        return grant
+
+    def release(self, owner: int) -> None:
+        """``owner`` leaves the air; waiting radios whose neighbourhood is quiet start."""
+        self._on_air.discard(owner)
+        self._grant()
+
+    def _quiet(self, i: int) -> bool:
+        if not self._on_air:
+            return True
+        busy = np.fromiter(self._on_air, dtype=np.intp, count=len(self._on_air))
+        d = self.positions[busy] - self.positions[i]
+        return not bool(((d * d).sum(axis=1) < self._range2).any())
+
+    def _grant(self) -> None:
+        still = []
+        for owner, grant in self._waiting:
+            if self._quiet(owner):
+                self._on_air.add(owner)
+                grant.succeed()
+            else:
+                still.append((owner, grant))
+        self._waiting = still
 
 
 class Radio:
@@ -179,6 +317,8 @@ class Radio:
         self.link = link
         cfg = channel.cfg
         self.capacity = cfg.queue_capacity  # enforced in send(): a full queue drops, never blocks
+        self.max_payload = cfg.mtu - cfg.header_bytes
+        """Largest payload of one message (bytes; inf without an MTU)."""
         self.queue = simpy.Store(self.env)
         self._bits_per_tick = cfg.bandwidth / ticks(1.0)
         self._finite = math.isfinite(cfg.bandwidth)
@@ -187,25 +327,33 @@ class Radio:
         self._seq = 0
         self.env.process(self.transmitter())
 
-    def send(self, kind: str, payload: bytes, dest: int | None = None) -> Message | None:
-        """Queue a message for transmission; returns it, or ``None`` if the queue was full."""
+    def send(
+        self, kind: str, payload: bytes, dest: int | None = None, part: int = 0, parts: int = 1
+    ) -> Message | None:
+        """Queue a message for transmission; returns it, or ``None`` if it was dropped."""
+        ch = self.channel
         msg = Message(
             kind,
             self.owner,
             self._seq,
             payload,
-            self.channel.cfg.header_bytes + len(payload),
+            ch.cfg.header_bytes + len(payload),
             self.env.now,
             dest,
+            part,
+            parts,
         )
         self._seq += 1
-        self.channel.sent += 1
+        ch.sent += 1
+        off = ch.radio_state(self.owner, self.env.now)
+        if off:
+            ch.drop_all(msg, off)
+            return None
         # Waiting: queued messages not yet on the air (an idle transmitter takes the
         # first at once). With infinite bandwidth nothing waits, so nothing overflows.
         waiting = len(self.queue.items) - (0 if self._busy else min(1, len(self.queue.items)))
         if self._finite and waiting >= self.capacity:
-            for rx in self.channel.receivers(msg):
-                self.channel.drop(msg, rx, QUEUE, self.env.now)
+            ch.drop_all(msg, QUEUE)
             return None
         self.queue.put(msg)
         return msg
@@ -218,14 +366,32 @@ class Radio:
 
     def transmitter(self):
         """SimPy process: transmit queued messages one after another."""
+        ch = self.channel
+        shared = ch.shared
         while True:
             self._busy = False
             msg = yield self.queue.get()
             self._busy = True
             air = self.airtime(msg)
+            hold = shared and air > 0
+            if hold:
+                yield ch.acquire(self.owner)
+            off = ch.radio_state(self.owner, self.env.now)
+            if off:  # the radio went off while the message waited: it never reaches the air
+                if hold:
+                    ch.release(self.owner)
+                ch.drop_all(msg, off)
+                continue
+            start = self.env.now
             if air:
                 yield self.env.timeout(air)
-            self.channel.bytes_sent += msg.size
+                if hold:
+                    ch.release(self.owner)
+            ch.bytes_sent += msg.size
+            off = ch.cut(self.owner, start, self.env.now) if air else ""
+            if off:  # the radio was off at some point of the transmission: it is lost
+                ch.drop_all(msg, off)
+                continue
             arrival = PhasedTimeout(self.env, self._latency, RADIO, msg)
             arrival.callbacks.append(self._arrive)
 

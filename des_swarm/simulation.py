@@ -5,6 +5,9 @@ seeds and parameters; it pickles cleanly and touches no global state.
 Randomness: one ``numpy.random.SeedSequence(seed)`` is spawned into a
 placement stream and a radio stream (which spawns one stream per
 transmitter), so changing the radio never moves the start positions.
+
+Faults (:mod:`des_swarm.faults`): a failed agent's row of the physics is
+held at rest; everything else about it (its body, its frozen map) stays.
 """
 
 from __future__ import annotations
@@ -19,6 +22,7 @@ import simpy
 
 from .agent import Agent, EventRecord, TargetRecord
 from .clock import END, PHYSICS, PhasedTimeout, at_phase, seconds, ticks, until_next
+from .comm_metrics import TeamKnowledge
 from .config import Config
 from .control import (
     Gains,
@@ -28,8 +32,10 @@ from .control import (
     u_gamma,
     u_gamma_tangential,
 )
+from .faults import Faults
 from .metrics import COVERAGE_LEVELS, Recorder
 from .radio import Channel, MessageRecord
+from .replay import ReplayRecorder
 from .sensing import Sensors
 from .world import World
 
@@ -47,6 +53,7 @@ class Result:
     track_t: np.ndarray  # (T,)
     track_p: np.ndarray  # (T, n, 2)
     maps: dict[str, np.ndarray] = field(default_factory=dict)
+    replay: dict[str, np.ndarray] = field(default_factory=dict)
 
 
 class Simulation:
@@ -84,12 +91,34 @@ class Simulation:
         self.sensors = Sensors(self.world, self.p, self.v, cfg.sensing.r_s)
         self.gains = Gains.from_config(cfg.control)
         self.centres = self.world.grid.centres()
-        self.channel = Channel(self.env, cfg.radio, self.p, radio, log=cfg.metrics.log_messages)
+        self.faults = Faults(cfg.faults, self.n)
+        self.failed = np.zeros(self.n, dtype=bool)  # agents stopped by an agent failure
+        self.channel = Channel(
+            self.env,
+            cfg.radio,
+            self.p,
+            radio,
+            log=cfg.metrics.log_messages,
+            world=self.world,
+            faults=self.faults,
+        )
         self.stop = self.env.event()
         self.steps = 0
+        self.knowledge = TeamKnowledge(self.world.grid.shape)  # for redundant sensing
         self.agents = [Agent(self, i) for i in range(self.n)]
         self.recorder = Recorder(self)
+        period = cfg.metrics.replay_period
+        self.replay = ReplayRecorder(self, period) if period > 0 else None
         self.env.process(self.physics())
+        self.faults.start(self)
+
+    def fail_agent(self, i: int) -> None:
+        """Agent i fails now: its processes end and the physics holds it at rest."""
+        if self.failed[i]:
+            return
+        self.failed[i] = True
+        self.v[i] = 0.0
+        self.agents[i].stop()
 
     def control_input(self) -> np.ndarray:
         """``u_i = u_alpha + u_beta + u_gamma`` of eq. (6) for every agent, in one array pass.
@@ -115,6 +144,8 @@ class Simulation:
         yield at_phase(self.env, PHYSICS)
         while True:
             self.v += self.control_input() * dt
+            if self.failed.any():
+                self.v[self.failed] = 0.0  # a failed agent holds still (faults.py)
             step = self.v * dt
             self.p += step
             self.steps += 1
@@ -176,6 +207,11 @@ class Simulation:
             "target_changes": sum(len(a.targets) for a in self.agents),
         }
         summary |= self._identification(rec.team)
+        summary |= rec.comm_summary()
+        summary |= {
+            "agents_failed": int(self.failed.sum()),
+            "radios_failed": self.faults.radios_failed(self.env.now),
+        }
         maps = {"team": rec.team, "truth": self.world.truth}
         maps |= {f"agent_{a.i}": a.map.m.copy() for a in self.agents}
         maps |= {f"team_t{t:g}": m for t, m in rec.snapshots.items()}
@@ -191,6 +227,7 @@ class Simulation:
             track_t=np.array(rec.track_t),
             track_p=np.array(rec.track_p).reshape(-1, self.n, 2),
             maps=maps,
+            replay=self.replay.arrays() if self.replay is not None else {},
         )
 
     def _identification(self, team: np.ndarray) -> dict[str, Any]:

@@ -63,10 +63,11 @@ class Grid:
     def square(self, p: np.ndarray, half: float) -> tuple[slice, slice]:
         """Rows and columns of the cells whose centre is within ``half`` of ``p`` in x and in y."""
         c = self.cell
-        c0 = max(int(np.ceil((p[0] - half - self.x0) / c - 0.5)), 0)
-        c1 = min(int(np.floor((p[0] + half - self.x0) / c - 0.5)) + 1, self.nx)
-        r0 = max(int(np.ceil((p[1] - half - self.y0) / c - 0.5)), 0)
-        r1 = min(int(np.floor((p[1] + half - self.y0) / c - 0.5)) + 1, self.ny)
+        tol = 1e-9  # a centre exactly on the edge is inside: rounding must not drop it
+        c0 = max(int(np.ceil((p[0] - half - self.x0) / c - 0.5 - tol)), 0)
+        c1 = min(int(np.floor((p[0] + half - self.x0) / c - 0.5 + tol)) + 1, self.nx)
+        r0 = max(int(np.ceil((p[1] - half - self.y0) / c - 0.5 - tol)), 0)
+        r1 = min(int(np.floor((p[1] + half - self.y0) / c - 0.5 + tol)) + 1, self.ny)
         return slice(r0, max(r1, r0)), slice(c0, max(c1, c0))
 
     def window(self, p: np.ndarray, radius: float) -> tuple[slice, slice, np.ndarray]:
@@ -82,8 +83,9 @@ class Contact:
     """Closest points of every obstacle (and wall) to each agent.
 
     Arrays have shape (n agents, k, ...): circles, then polygons, then walls;
-    ``ident`` (k,) names the obstacle of each column. ``normal`` is the unit
-    vector from the point to the agent (the outward normal ``a``); ``mu``
+    ``ident`` (k,) names the obstacle of each column. ``normal`` is the
+    outward unit normal ``a`` at the point (from the point to the agent while
+    the agent is outside); ``mu``
     scales the tangential velocity (``R / ||p - y||`` for circles, 1
     otherwise, NOTES.md).
     """
@@ -168,10 +170,11 @@ class World:
         """Closest point of every obstacle and wall to each position ``p`` (shape (n, 2)).
 
         The arrays of the returned :class:`Contact` have shape (n, k, ...), k
-        columns in the order of :attr:`ident`. Polygons farther than ``cutoff``
-        from an agent (by their bounding circle) are not resolved for it: their
-        distance is the lower bound ``||p - c|| - R_bound`` (>= cutoff) and their
-        point is NaN, which no range sensor within ``cutoff`` can see.
+        columns in the order of :attr:`ident`. An agent farther than ``cutoff``
+        from every polygon (by their bounding circles) gets no exact polygon
+        contacts: their distance is the lower bound ``||p - c|| - R_bound``
+        (>= cutoff) and their point NaN, which no range sensor within ``cutoff``
+        can see; an agent near any polygon gets all polygons exactly.
         """
         n, nc, npoly = len(p), len(self.circle_radii), len(self.polygons)
         k = nc + npoly + self.n_walls
@@ -218,6 +221,37 @@ class World:
             best = np.minimum(best, _closest_on_polygons(p, *self._edges)[2].min(axis=1))
         return best
 
+    # -- line of sight ------------------------------------------------------------------
+    def segments_blocked(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """Whether each segment ``a[k] -> b[k]`` (shapes (m, 2)) passes through an obstacle.
+
+        Circles: the segment's closest point to the centre lies strictly inside.
+        Convex polygons: Cyrus-Beck clipping of the segment against the edges'
+        half-planes leaves a piece of positive length. Touching a boundary does
+        not block; walls never do (both ends lie inside the area).
+        """
+        a, b = np.atleast_2d(a).astype(float), np.atleast_2d(b).astype(float)
+        blocked = np.zeros(len(a), dtype=bool)
+        d = b - a  # (m, 2)
+        dd = np.maximum((d * d).sum(axis=1), 1e-300)
+        if len(self.circle_radii):
+            rel = self.circle_centres[None] - a[:, None]  # (m, C, 2)
+            t = np.clip((rel * d[:, None]).sum(axis=2) / dd[:, None], 0.0, 1.0)
+            gap = rel - t[..., None] * d[:, None]
+            blocked |= ((gap * gap).sum(axis=2) < self.circle_radii**2).any(axis=1)
+        if self.polygons:
+            starts, edges = self._edges  # (P, E, 2), counter-clockwise
+            outward = np.stack([edges[..., 1], -edges[..., 0]], axis=-1)
+            f0 = ((a[:, None, None] - starts) * outward).sum(axis=3)  # (m, P, E): <= 0 inside
+            g = (d[:, None, None] * outward).sum(axis=3)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                t = -f0 / g
+            t_in = np.where(g < 0, t, -np.inf).max(axis=2).clip(min=0.0)
+            t_out = np.where(g > 0, t, np.inf).min(axis=2).clip(max=1.0)
+            parallel_out = ((g == 0) & (f0 >= 0)).any(axis=2)
+            blocked |= ((t_out - t_in > 1e-12) & ~parallel_out).any(axis=1)
+        return blocked
+
     # -- placement ----------------------------------------------------------------------
     def place_agents(
         self, count: int, rng: np.random.Generator, clearance: float, separation: float
@@ -225,15 +259,18 @@ class World:
         """Random start positions in free space (rejection sampling, seeded)."""
         (x0, y0), (x1, y1) = self.bounds
         out: list[np.ndarray] = []
-        for _ in range(200 * count + 1000):
+        for _ in range(20 + count // 10):  # batches of candidates, each checked at once
             if len(out) == count:
                 break
-            p = rng.uniform([x0 + clearance, y0 + clearance], [x1 - clearance, y1 - clearance])
-            if self.clearance(p[None])[0] < clearance:
-                continue
-            if out and np.min(np.linalg.norm(np.array(out) - p, axis=1)) < separation:
-                continue
-            out.append(p)
+            cand = rng.uniform(
+                [x0 + clearance, y0 + clearance], [x1 - clearance, y1 - clearance], size=(256, 2)
+            )
+            for p in cand[self.clearance(cand) >= clearance]:
+                if out and np.min(np.linalg.norm(np.array(out) - p, axis=1)) < separation:
+                    continue
+                out.append(p)
+                if len(out) == count:
+                    break
         if len(out) < count:
             raise ConfigError(
                 f"agents.count = {count}: no room to place the agents with "

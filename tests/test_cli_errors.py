@@ -1,8 +1,9 @@
 """des_swarm.cli: bad input exits with status 2 and one 'des-swarm: error:' line, no traceback.
 
-Every case is a real ``python -m des_swarm`` subprocess. They are started together by one
-module fixture (and waited for together) so that interpreter start-up is paid once in wall
-time, not once per case.
+The required cases run as real ``python -m des_swarm`` subprocesses. One autouse module
+fixture starts them all at once, the in-process cases (``cli.main``) run meanwhile, and the
+subprocess tests at the end of the module wait for them: interpreter start-up (about 1 s,
+mostly importing pandas) is paid in parallel, not once per case.
 """
 
 from __future__ import annotations
@@ -33,11 +34,7 @@ def _cases(tmp: Path) -> dict[str, tuple[list[str], str]]:
             ["--set", 'world.obstacles=[{kind = "circle", center = [45.0, 0.0], radius = 10.0}]'],
             "world.obstacles[0]",
         ),
-        # refused by the World / Simulation, after the config itself validated
-        "start_inside_obstacle": (
-            ["--set", "agents.start=[[18, -16], [0, 40], [-40, -40]]"],
-            "agents.start[0]",
-        ),
+        # refused by the World / Simulation, after the config itself validated.
         # no room: 5 agents 12 m apart in the 8 x 8 m square left by a 6 m start clearance.
         # (The default 100 x 100 m world with agents.count=500 fails the same way, but only
         # after 101,000 rejection-sampling attempts, ~18 s, too slow for the suite.)
@@ -53,8 +50,7 @@ def _cases(tmp: Path) -> dict[str, tuple[list[str], str]]:
                 "agents.count=5",
             ],
             "agents.count",
-        ),  # fmt: skip
-        "negative_seed": (["--seed", "-1"], "seed"),
+        ),
     }
 
 
@@ -70,17 +66,81 @@ def _run(args: list[str], cwd: Path) -> subprocess.Popen:
     )
 
 
-@pytest.fixture(scope="module")
-def results(tmp_path_factory):
+@pytest.fixture(scope="module", autouse=True)
+def _started(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("cli")
     (tmp / "malformed.toml").write_text("[radio]\nloss = = 0.5\n")
-    (tmp / "unknown_section.toml").write_text("[raido]\nloss = 0.5\n")
     procs = {}
     for name, (args, _) in _cases(tmp).items():
         out = tmp / "runs" / name
         procs[name] = _run(["run", *args, *QUICK, "--out", str(out)], tmp)
-    procs["ok"] = _run(["run", *QUICK, "--out", str(tmp / "runs" / "ok")], tmp)
     procs["keys"] = _run(["keys"], tmp)
+    yield tmp, procs
+    for p in procs.values():  # only if a test failed before waiting for them
+        if p.poll() is None:
+            p.kill()
+            p.communicate()
+
+
+# In-process (cli.main) for further bad inputs: same handler, no interpreter start-up.
+IN_PROCESS = [
+    (["--set", "agents.count=many"], "agents.count"),
+    (["--set", "agents.count=2.5"], "agents.count"),
+    (["--set", "sim.stop_at_full=1"], "sim.stop_at_full"),
+    (["--set", "novalue"], "novalue"),
+    (["--set", "raido.loss=0.5"], "raido"),
+    (["--set", "sim.control_period=0.015"], "sim.control_period"),
+    (["--set", "agents.start=[[0, 0]]"], "agents.start"),
+    (["--set", "world.cell_size=0.3"], "world.cell_size"),
+    (["--set", "agents.start=[[0, 0], [0, 60], [10, 10]]"], "agents.start[1]"),
+    (["--set", "agents.start=[[18, -16], [0, 40], [-40, -40]]"], "agents.start[0]"),
+    (["--set", 'world.obstacles=[{kind = "blob", center = [0, 0], radius = 1.0}]'], "kind"),
+]
+
+
+@pytest.mark.parametrize("args, needle", IN_PROCESS, ids=[a[-1] for a, _ in IN_PROCESS])
+def test_bad_input_in_process(args, needle, tmp_path, capsys):
+    rc = cli.main(["run", *args, *QUICK, "--out", str(tmp_path / "out")])
+    captured = capsys.readouterr()
+    lines = captured.err.strip().splitlines()
+    assert rc == 2
+    assert len(lines) == 1 and lines[0].startswith("des-swarm: error:")
+    assert needle in lines[0]
+    assert captured.out == ""
+    assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.parametrize("args", [["--seed", "-1"], ["--set", "sim.seed=-1"]])
+def test_negative_seed_is_bad_input(args, tmp_path, capsys):
+    rc = cli.main(["run", *args, *QUICK, "--out", str(tmp_path / "out")])
+    err = capsys.readouterr().err
+    assert rc == 2
+    assert err.startswith("des-swarm: error:") and "seed" in err
+
+
+def test_valid_short_run_exits_0_in_process(tmp_path, capsys):
+    out = tmp_path / "out"
+    assert cli.main(["run", *QUICK, "--out", str(out)]) == 0
+    captured = capsys.readouterr()
+    assert "des-swarm: error" not in captured.err
+    assert "coverage" in captured.out
+    assert out.is_dir()
+
+
+def test_unknown_section_in_file_in_process(tmp_path, capsys):
+    f = tmp_path / "s.toml"
+    f.write_text("[raido]\nloss = 0.5\n")
+    assert cli.main(["run", str(f), *QUICK, "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("des-swarm: error:") and "raido" in err
+
+
+# Subprocesses (started by _started).
+
+
+@pytest.fixture(scope="module")
+def results(_started):
+    tmp, procs = _started
     done = {}
     for name, p in procs.items():
         stdout, stderr = p.communicate(timeout=120)
@@ -101,30 +161,9 @@ def _check_bad_input(results, name: str) -> None:
     assert not (tmp / "runs" / name).exists()
 
 
-GOOD_ERRORS = [n for n in _cases(Path("tmp")) if n != "negative_seed"]
-
-
-@pytest.mark.parametrize("name", GOOD_ERRORS)
+@pytest.mark.parametrize("name", list(_cases(Path("tmp"))))
 def test_bad_input_exits_2_with_one_error_line(results, name):
     _check_bad_input(results, name)
-
-
-@pytest.mark.xfail(
-    strict=True,
-    reason="BUG: a negative seed is not validated; numpy.random.SeedSequence raises "
-    "ValueError and the CLI exits 1 with a traceback",
-)
-def test_negative_seed_exits_2_with_one_error_line(results):
-    _check_bad_input(results, "negative_seed")
-
-
-def test_valid_short_run_exits_0(results):
-    tmp, done = results
-    rc, stdout, stderr = done["ok"]
-    assert rc == 0, stderr
-    assert "des-swarm: error" not in stderr
-    assert "coverage" in stdout
-    assert (tmp / "runs" / "ok").is_dir()
 
 
 def test_keys_lists_every_key(results):
@@ -141,38 +180,3 @@ def test_keys_lists_every_key(results):
     for row in rows:  # | `key` | `default` | meaning |
         cells = [c.strip() for c in row.strip("|").split(" | ")]
         assert len(cells) == 3 and all(cells), row
-
-
-# In-process (cli.main) for further bad inputs: same handler, no interpreter start-up.
-IN_PROCESS = [
-    (["--set", "agents.count=many"], "agents.count"),
-    (["--set", "agents.count=2.5"], "agents.count"),
-    (["--set", "sim.stop_at_full=1"], "sim.stop_at_full"),
-    (["--set", "novalue"], "novalue"),
-    (["--set", "raido.loss=0.5"], "raido"),
-    (["--set", "sim.control_period=0.015"], "sim.control_period"),
-    (["--set", "agents.start=[[0, 0]]"], "agents.start"),
-    (["--set", "world.cell_size=0.3"], "world.cell_size"),
-    (["--set", "agents.start=[[0, 0], [0, 60], [10, 10]]"], "agents.start[1]"),
-    (["--set", 'world.obstacles=[{kind = "blob", center = [0, 0], radius = 1.0}]'], "kind"),
-]
-
-
-@pytest.mark.parametrize("args, needle", IN_PROCESS, ids=[a[-1] for a, _ in IN_PROCESS])
-def test_bad_input_in_process(args, needle, tmp_path, capsys):
-    rc = cli.main(["run", *args, *QUICK, "--out", str(tmp_path / "out")])
-    captured = capsys.readouterr()
-    lines = captured.err.strip().splitlines()
-    assert rc == 2
-    assert len(lines) == 1 and lines[0].startswith("des-swarm: error:")
-    assert needle in lines[0]
-    assert captured.out == ""
-    assert not (tmp_path / "out").exists()
-
-
-def test_unknown_section_in_file_in_process(tmp_path, capsys):
-    f = tmp_path / "s.toml"
-    f.write_text("[raido]\nloss = 0.5\n")
-    assert cli.main(["run", str(f), *QUICK, "--out", str(tmp_path / "out")]) == 2
-    err = capsys.readouterr().err
-    assert err.startswith("des-swarm: error:") and "raido" in err

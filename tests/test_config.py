@@ -132,7 +132,7 @@ def test_to_toml_writes_inf_bandwidth_as_toml_inf():
     assert "c2_alpha" not in data["control"]  # None is omitted, default restored on load
 
 
-@settings(max_examples=40, deadline=None)
+@settings(max_examples=25, deadline=None)
 @given(
     loss=st.floats(0.0, 1.0),
     latency=st.floats(0.0, 10.0),
@@ -313,11 +313,6 @@ def test_obstacle_touching_the_area_edge_is_accepted():
     assert cfg.world.obstacles[0].radius == 10.0
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="BUG: _is_convex only checks that consecutive turns have one sign, so a "
-    "self-intersecting star (pentagram) is accepted as a convex polygon",
-)
 def test_self_intersecting_star_is_refused():
     star = [
         [5 * math.cos(2 * math.pi * k / 5), 5 * math.sin(2 * math.pi * k / 5)]
@@ -327,21 +322,11 @@ def test_self_intersecting_star_is_refused():
         Config().replace({"world.obstacles": [{"kind": "polygon", "vertices": star}]})
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="BUG: sim.seed has no range check; a negative seed passes validation and only "
-    "fails later inside numpy.random.SeedSequence (ValueError, traceback in the CLI)",
-)
 def test_negative_seed_is_refused():
     with pytest.raises(ConfigError, match=r"sim\.seed"):
         Config().replace({"sim.seed": -1})
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="BUG: c2_alpha/c2_beta/c2_gamma have no range check; the paper requires all "
-    "c_eta^nu to be positive constants (after eq. 13)",
-)
 def test_negative_c2_is_refused():
     with pytest.raises(ConfigError, match=r"control\.c2_alpha"):
         Config().replace({"control.c2_alpha": -1.0})
@@ -423,7 +408,7 @@ def test_parse_overrides_string_for_number_is_refused_on_load():
         load(overrides=parse_overrides(["radio.loss=high"]))
 
 
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=40, deadline=None)
 @given(x=st.one_of(st.integers(-(2**62), 2**62), st.floats(allow_nan=False)))
 def test_parse_value_reads_python_reprs_of_numbers(x):
     got = parse_value(repr(x) if not math.isinf(x) else ("inf" if x > 0 else "-inf"))

@@ -4,8 +4,15 @@ import numpy as np
 import pytest
 
 import des_swarm as ds
-from des_swarm.circumnavigation import FOLLOW, ROUND, TRACK, Circumnavigator, Params
-from des_swarm.circumnavigation import rotation_angle, round_target
+from des_swarm.circumnavigation import (
+    FOLLOW,
+    ROUND,
+    TRACK,
+    Circumnavigator,
+    Params,
+    rotation_angle,
+    round_target,
+)
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2])

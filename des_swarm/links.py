@@ -1,0 +1,133 @@
+"""Link models: whether one reception of one message is lost.
+
+Each model implements the :class:`des_swarm.radio.LinkModel` hook,
+``lost(distance, message, receiver) -> bool``. The channel builds one model
+per transmitter, with that transmitter's own loss stream, and asks it once
+for **every** addressed receiver of every message it delivers, whatever
+else happens to that reception (out of range, blocked, receiver off): the
+draws of one link never depend on the geometry or on the other links, and
+with ``loss_model = "bernoulli"`` the stream is consumed exactly as before
+the other models existed.
+
+* :class:`Bernoulli`: independent loss with probability ``radio.loss``.
+* :class:`LogDistance`: the log-distance path-loss model and a logistic
+  packet-error curve of the SNR.
+* :class:`GilbertElliott`: the two-state Markov (bursty) channel, one
+  state per directed link.
+
+Line of sight (``radio.line_of_sight``) is not a loss model: it is geometry,
+checked by the channel (:meth:`des_swarm.world.World.segments_blocked`).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .config import RadioConfig
+from .messages import Message
+
+
+class Bernoulli:
+    """Independent loss with a fixed probability per reception."""
+
+    def __init__(self, p: float, rng: np.random.Generator):
+        self.p = p
+        self.rng = rng
+
+    def lost(self, distance: float, message: Message, receiver: int) -> bool:
+        """Lose with probability ``p`` (a draw is made even when p is 0 or 1: fixed streams)."""
+        return bool(self.rng.random() < self.p)
+
+
+class LogDistance:
+    """Distance-dependent loss: log-distance path loss, then PER from the SNR.
+
+    Received power (log-distance model, Rappaport, *Wireless Communications*,
+    2nd ed., Sec. 4.9.1)::
+
+        P_rx(d) = P_tx - PL(d_0) - 10 n log10(d / d_0),   d >= d_0
+
+    (closer than d_0 the power is that at d_0). SNR = P_rx - noise floor. The
+    packet error rate is a logistic curve of the SNR, the usual two-parameter
+    fit of a coded link's "waterfall"::
+
+        PER(SNR) = 1 / (1 + exp(slope * (SNR - SNR_50)))
+
+    so PER is 1/2 at ``snr_50_db``, ~0 well above it and ~1 well below. With the
+    defaults (0 dBm, PL(1 m) = 40 dB, n = 3, -100 dBm, SNR_50 = 12 dB) the PER is
+    1e-4 at 20 m, 2.5 % at 30 m and 50 % at 40 m = r_c. The PER does not depend on
+    the packet size (a choice: the logistic fit is per packet).
+    """
+
+    def __init__(self, cfg: RadioConfig, rng: np.random.Generator):
+        self.cfg = cfg
+        self.rng = rng
+
+    def snr_db(self, distance: float | np.ndarray) -> float | np.ndarray:
+        """SNR (dB) at ``distance`` (m)."""
+        c = self.cfg
+        d = np.maximum(distance, c.reference_distance)
+        p_rx = (
+            c.tx_power_dbm
+            - c.reference_loss_db
+            - 10.0 * c.path_loss_exponent * np.log10(d / c.reference_distance)
+        )
+        return p_rx - c.noise_dbm
+
+    def per(self, distance: float | np.ndarray) -> float | np.ndarray:
+        """Packet error rate at ``distance`` (m)."""
+        x = self.cfg.per_slope * (self.snr_db(distance) - self.cfg.snr_50_db)
+        # 1 / (1 + e^x) written so that it never overflows.
+        return 0.5 * (1.0 - np.tanh(0.5 * np.asarray(x)))
+
+    def lost(self, distance: float, message: Message, receiver: int) -> bool:
+        """Lose with probability PER(distance): one draw per reception."""
+        return bool(self.rng.random() < self.per(distance))
+
+
+class GilbertElliott:
+    """Bursty loss: the Gilbert-Elliott two-state Markov channel, per directed link.
+
+    Each link (this transmitter -> ``receiver``) is in state *good* or *bad*;
+    it starts good. Per reception attempt the link first loses the message with
+    probability ``ge_loss_good`` or ``ge_loss_bad`` of its state, then moves
+    good -> bad with ``ge_p_good_to_bad`` or bad -> good with
+    ``ge_p_bad_to_good`` (Gilbert 1960; Elliott 1963). In the long run the
+    link is bad a share ``pi_B = p_GB / (p_GB + p_BG)`` of the attempts, the
+    loss rate is ``(1 - pi_B) loss_good + pi_B loss_bad``, and a stay in the bad
+    state lasts ``1 / p_BG`` attempts on average: with the default loss_good =
+    0, loss_bad = 1 (Gilbert's channel) that is the mean burst of losses.
+    """
+
+    def __init__(self, cfg: RadioConfig, rng: np.random.Generator):
+        self.p_gb = cfg.ge_p_good_to_bad
+        self.p_bg = cfg.ge_p_bad_to_good
+        self.loss_good = cfg.ge_loss_good
+        self.loss_bad = cfg.ge_loss_bad
+        self.rng = rng
+        self.bad: dict[int, bool] = {}  # receiver -> state of the link to it
+
+    def stationary_loss(self) -> float:
+        """Long-run loss rate of one link."""
+        pi_b = self.p_gb / (self.p_gb + self.p_bg) if self.p_gb + self.p_bg > 0 else 0.0
+        return (1 - pi_b) * self.loss_good + pi_b * self.loss_bad
+
+    def lost(self, distance: float, message: Message, receiver: int) -> bool:
+        """Loss draw in the link's current state, then one state transition (two draws)."""
+        bad = self.bad.get(receiver, False)
+        u_loss, u_move = self.rng.random(2)
+        lost = u_loss < (self.loss_bad if bad else self.loss_good)
+        self.bad[receiver] = (u_move >= self.p_bg) if bad else (u_move < self.p_gb)
+        return bool(lost)
+
+
+LinkModels = Bernoulli | LogDistance | GilbertElliott
+
+
+def make_link(cfg: RadioConfig, rng: np.random.Generator) -> LinkModels:
+    """The loss model named by ``radio.loss_model``, drawing from ``rng``."""
+    if cfg.loss_model == "distance":
+        return LogDistance(cfg, rng)
+    if cfg.loss_model == "gilbert_elliott":
+        return GilbertElliott(cfg, rng)
+    return Bernoulli(cfg.loss, rng)
