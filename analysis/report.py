@@ -48,6 +48,7 @@ import numpy as np
 import pandas as pd
 from scipy import stats
 
+from des_swarm.experiment import flatten_keys
 from des_swarm.output import atomic_write
 
 CONFIDENCE = 0.95
@@ -202,7 +203,7 @@ def _read_experiment(path: Path) -> dict[str, Any]:
         exp = tomllib.loads(path.read_text(encoding="utf-8"))
     except tomllib.TOMLDecodeError as e:
         raise ValueError(f"{path}: not valid TOML: {e}") from e
-    factors = _flatten(exp.get("factors"))
+    factors = flatten_keys(exp.get("factors"))
     if not factors:
         raise ValueError(f"{path}: needs a non-empty [factors] table (dotted key -> levels)")
     for key, levels in factors.items():
@@ -212,7 +213,7 @@ def _read_experiment(path: Path) -> dict[str, Any]:
     design = exp.get("design")
     if design not in DESIGNS:
         raise ValueError(f"{path}: design = {design!r}; allowed: {', '.join(map(repr, DESIGNS))}")
-    base = _flatten(exp.get("base", {}))
+    base = flatten_keys(exp.get("base", {}))
     unknown = sorted(set(base) - set(factors))
     if unknown:
         raise ValueError(f"{path}: [base] names keys that are not factors: {', '.join(unknown)}")
@@ -227,20 +228,6 @@ def _read_experiment(path: Path) -> dict[str, Any]:
     ):
         raise ValueError(f"{path}: metrics needs a list of column names")
     return exp
-
-
-def _flatten(table: Any, prefix: str = "") -> dict[str, Any]:
-    """``{"radio": {"range": [..]}}`` (unquoted dotted keys) -> ``{"radio.range": [..]}``."""
-    if not isinstance(table, Mapping):
-        return {}
-    out: dict[str, Any] = {}
-    for k, v in table.items():
-        key = f"{prefix}{k}"
-        if isinstance(v, Mapping):
-            out |= _flatten(v, key + ".")
-        else:
-            out[key] = v
-    return out
 
 
 def _read_runs(path: Path, experiment: dict[str, Any]) -> pd.DataFrame:

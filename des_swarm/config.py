@@ -631,20 +631,28 @@ def parse_overrides(items: list[str]) -> dict[str, Any]:
     return out
 
 
+def read_toml(path: str | Path, what: str) -> dict[str, Any]:
+    """Parse a TOML file; a missing file or bad TOML is a ConfigError naming the ``what`` file."""
+    p = Path(path)
+    if not p.is_file():
+        raise ConfigError(f"{what} file '{p}' does not exist")
+    return _parse_toml(p.read_text(), str(p))
+
+
+def _parse_toml(text: str, source: str) -> dict[str, Any]:
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"{source} is not valid TOML: {exc}") from None
+
+
 def load(path: str | Path | None = None, overrides: Mapping[str, Any] | None = None) -> Config:
     """Load a scenario TOML file (default: the paper's) and apply dotted overrides."""
     if path is None:
         text = resources.files("des_swarm").joinpath("scenarios/paper.toml").read_text()
-        source = "the built-in paper scenario"
+        data = _parse_toml(text, "the built-in paper scenario")
     else:
-        p = Path(path)
-        if not p.is_file():
-            raise ConfigError(f"scenario file '{p}' does not exist")
-        text, source = p.read_text(), str(p)
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"{source} is not valid TOML: {exc}") from None
+        data = read_toml(path, "scenario")
     cfg = from_dict(data)
     return cfg.replace(overrides) if overrides else cfg
 

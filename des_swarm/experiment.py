@@ -32,7 +32,6 @@ from __future__ import annotations
 import hashlib
 import itertools
 import json
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -166,12 +165,7 @@ def run_id(cfg: Config) -> str:
 def load(path: str | Path) -> Experiment:
     """Read and validate an experiment file; every run's config is built once to check it."""
     path = Path(path)
-    if not path.is_file():
-        raise ConfigError(f"experiment file '{path}' does not exist")
-    try:
-        data = tomllib.loads(path.read_text())
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"{path} is not valid TOML: {exc}") from None
+    data = cfgmod.read_toml(path, "experiment")
     exp = from_dict(data, path.parent, name=path.stem)
     exp.runs()  # validates every level
     return exp
@@ -242,7 +236,7 @@ def _table(data: dict[str, Any], key: str) -> dict[str, Any]:
     value = data.get(key, {})
     if not isinstance(value, dict):
         raise ConfigError(f"[{key}] must be a table, got {value!r}")
-    return _flatten(value)
+    return flatten_keys(value)
 
 
 def _base_value(levels: list[Any], chosen: Any) -> Any:
@@ -255,13 +249,15 @@ def _base_value(levels: list[Any], chosen: Any) -> Any:
     return chosen
 
 
-def _flatten(d: dict[str, Any], prefix: str = "") -> dict[str, Any]:
+def flatten_keys(d: Any, prefix: str = "") -> dict[str, Any]:
     """Accept both ``"radio.range" = [...]`` and ``[factors.radio] range = [...]``."""
+    if not isinstance(d, dict):
+        return {}
     out: dict[str, Any] = {}
     for k, v in d.items():
         key = f"{prefix}{k}"
         if isinstance(v, dict):
-            out |= _flatten(v, key + ".")
+            out |= flatten_keys(v, key + ".")
         else:
             out[key] = v
     return out

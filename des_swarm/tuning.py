@@ -43,7 +43,6 @@ from __future__ import annotations
 import itertools
 import math
 import sys
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -144,12 +143,7 @@ class Tuning:
 def load(path: str | Path) -> Tuning:
     """Read and validate a tuning file (every profile and the space's corners are built once)."""
     path = Path(path)
-    if not path.is_file():
-        raise ConfigError(f"tuning file '{path}' does not exist")
-    try:
-        data = tomllib.loads(path.read_text())
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"{path} is not valid TOML: {exc}") from None
+    data = cfgmod.read_toml(path, "tuning")
     unknown = [k for k in data if k not in KEYS]
     if unknown:
         raise ConfigError(f"unknown tuning key '{unknown[0]}'; allowed: {', '.join(KEYS)}")
