@@ -2,7 +2,10 @@
 
 Usage: python experiments/benchmark.py [--t-max-paper 120] [--t-max-large 60]
 
-The baseline is the same physics and the same decisions written as one
+The baseline is the same physics and the same decisions (Sec. 4.1-4.2:
+control law, sensing, anti-flocking targets and their recalculation, map
+exchange; circumnavigation and recognition are switched off in both for the
+comparison, and the full scheme is timed for the simulator alone) written as one
 tight time-stepped numpy loop with no events and no radio: every dt the
 sensor snapshot and the control law of eq. (6) for all agents; every
 sensing period each agent's disc sensing, recalculation criteria and target
@@ -149,11 +152,27 @@ def main() -> None:
     ap.add_argument("--t-max-paper", type=float, default=120.0)
     ap.add_argument("--t-max-large", type=float, default=60.0)
     args = ap.parse_args()
-    # stop_at_full off: both loops simulate the same span of time.
-    paper = ds.load(overrides={"sim.t_max": args.t_max_paper, "sim.stop_at_full": False})
+    # stop_at_full off: both loops simulate the same span of time. The baseline has no
+    # circumnavigation or recognition (Sec. 4.3-4.4), so the paired comparison switches
+    # them off in both; the full paper scenario is then timed for the simulator alone.
+    core = {
+        "sim.stop_at_full": False,
+        "circumnavigation.enabled": False,
+        "recognition.enabled": False,
+    }
+    paper = ds.load(overrides={"sim.t_max": args.t_max_paper, **core})
     measure(f"paper scenario, {args.t_max_paper:g} s", paper)
-    large = ds.load(HERE / "large.toml", {"sim.t_max": args.t_max_large, "sim.stop_at_full": False})
+    large = ds.load(HERE / "large.toml", {"sim.t_max": args.t_max_large, **core})
     measure(f"20 agents, 200 x 200 m, {args.t_max_large:g} s", large)
+    full = ds.load(overrides={"sim.t_max": args.t_max_paper, "sim.stop_at_full": False})
+    t0 = time.perf_counter()
+    agent_steps, sim_t, cov = des(full)
+    wall = time.perf_counter() - t0
+    print(
+        f"{'paper scenario, full scheme':<34} {'discrete-event':<15} "
+        f"{agent_steps / wall:>10,.0f} agent-steps/s {sim_t / wall:>7.2f} sim-s/wall-s   "
+        f"coverage {100 * cov:5.1f} %   ({wall:.1f} s)"
+    )
 
 
 if __name__ == "__main__":
