@@ -366,6 +366,10 @@ def best_params(tuning: Tuning, frame: pd.DataFrame, label: str) -> dict[str, An
     return {p.key: _plain(best[p.key]) for p in tuning.space}
 
 
+def _short(v: Any) -> str:
+    return f"{v:.3g}" if isinstance(v, float) else str(v)
+
+
 def _plain(x: Any) -> Any:
     return x.item() if hasattr(x, "item") else x
 
@@ -384,7 +388,9 @@ def _holdout(tuning: Tuning, ev: Evaluator, frame: pd.DataFrame) -> pd.DataFrame
         rows.append(
             {
                 "profile": label,
-                "best": "defaults" if not best else ", ".join(f"{k}={v}" for k, v in best.items()),
+                "best": "defaults"
+                if not best
+                else ", ".join(f"{k.removeprefix('recalc.')}={_short(v)}" for k, v in best.items()),
                 "n": n,
                 "defaults_mean": float(np.mean([a[0] for a in base_vals])),
                 "best_mean": float(np.mean([b[0] for b in best_vals])),
