@@ -111,6 +111,7 @@ class Agent:
         self._heard: dict[int, int] = {}  # tick of the last message from each agent
         self.peer_view: dict[int, np.ndarray] = {}  # what each peer is known to have
         self._last_full: dict[int, int] = {}
+        self._compared: dict[int, int] = {}  # map change count at the last exchange with each peer
         self.targets: list[TargetRecord] = []
         self.events: list[EventRecord] = []
         self.sensed_cells = 0  # cells this agent itself identified first (metrics)
@@ -397,27 +398,36 @@ class Agent:
         agent sensed or filled itself. A message larger than ``radio.mtu`` goes
         as several packets of row bands (:func:`encode_map_packets`).
         """
-        mine = self.map.m if self.own is None else self.own.m
+        src = self.map if self.own is None else self.own
+        mine = src.m
         view = self.peer_view.setdefault(j, np.zeros_like(mine))
         full = self.cfg.comm.map_policy == "full" or (
             refresh is not None and now - self._last_full.get(j, -refresh) >= refresh
         )
+        # After every exchange the view holds all of M_i, so only rows changed since then
+        # can hold cells new to j: compare that band, not the whole grid (same delta).
+        changed = src.rows_changed_since(self._compared.get(j, -1))
+        self._compared[j] = src.changes
         if full:
-            region = mine
+            region, b0 = mine, 0
             self._last_full[j] = now
         else:
-            fresh = newer(mine, view)
+            if len(changed) == 0:
+                return
+            b0, b1 = int(changed[0]), int(changed[-1]) + 1
+            fresh = newer(mine[b0:b1], view[b0:b1])
             if not fresh.any():
                 return
-            region = np.where(fresh, mine, 0).astype(np.int8)
-        rows = np.flatnonzero(region.any(axis=1))
+            region = np.where(fresh, mine[b0:b1], 0).astype(np.int8)
+        rows = b0 + np.flatnonzero(region.any(axis=1))
         if len(rows) == 0:
             return
         r0, r1 = int(rows[0]), int(rows[-1]) + 1
-        packets = encode_map_packets(region[r0:r1], r0, self.radio.max_payload)
+        region = region[r0 - b0 : r1 - b0]
+        packets = encode_map_packets(region, r0, self.radio.max_payload)
         for k, payload in enumerate(packets):
             self.radio.send(MAP, payload, dest=j, part=k, parts=len(packets))
-        view[r0:r1] = join(view[r0:r1], region[r0:r1])
+        view[r0:r1] = join(view[r0:r1], region)
 
     def receive(self):
         """SimPy process: handle each delivered message."""

@@ -51,6 +51,18 @@ class InformationMap:
     def __init__(self, grid: Grid):
         self.grid = grid
         self.m = np.zeros(grid.shape, dtype=np.int8)
+        # Which rows changed when: a running count of changes and, per row, the count at its
+        # last change. A map exchange compares only the rows changed since the last one.
+        self.changes = 0
+        self.row_change = np.zeros(grid.ny, dtype=np.int64)
+
+    def _touch(self, rows: np.ndarray | slice) -> None:
+        self.changes += 1
+        self.row_change[rows] = self.changes
+
+    def rows_changed_since(self, changes: int) -> np.ndarray:
+        """Rows modified after the map's change count was ``changes``."""
+        return np.flatnonzero(self.row_change > changes)
 
     def sense_disc(self, p: np.ndarray, r_s: float) -> int:
         """Cells with ``||x_{mu,nu} - p_i|| <= r_s`` become identified (Sec. 4.2, Fig. 2).
@@ -61,8 +73,11 @@ class InformationMap:
         rows, cols, disc = self.grid.window(p, r_s)
         win = self.m[rows, cols]
         fresh = disc & (win == UNIDENTIFIED)
-        win[fresh] = IDENTIFIED
-        return int(fresh.sum())
+        n = int(fresh.sum())
+        if n:
+            win[fresh] = IDENTIFIED
+            self._touch(rows.start + np.flatnonzero(fresh.any(axis=1)))
+        return n
 
     def occupy(self, points: np.ndarray) -> int:
         """Cells holding sensed obstacle points become occupied (Sec. 4.2); returns how many."""
@@ -71,14 +86,19 @@ class InformationMap:
         r, c = self.grid.cell_of(points)
         cells = np.unique(r * self.grid.nx + c)
         flat = self.m.reshape(-1)
-        fresh = int(np.count_nonzero(flat[cells] != OCCUPIED))
-        flat[cells] = OCCUPIED
-        return fresh
+        new = cells[flat[cells] != OCCUPIED]
+        if len(new):
+            flat[new] = OCCUPIED
+            self._touch(new // self.grid.nx)
+        return len(new)
 
     def occupy_mask(self, mask: np.ndarray) -> int:
         """Mark a whole mask occupied (a recognised obstacle's inside). Returns the count new."""
-        fresh = int(np.count_nonzero(mask & (self.m != OCCUPIED)))
-        self.m[mask] = OCCUPIED
+        new = mask & (self.m != OCCUPIED)
+        fresh = int(np.count_nonzero(new))
+        if fresh:
+            self.m[new] = OCCUPIED
+            self._touch(np.flatnonzero(new.any(axis=1)))
         return fresh
 
     def merge(self, region: np.ndarray, rows: slice = slice(None)) -> int:
@@ -88,6 +108,7 @@ class InformationMap:
         n = int(np.count_nonzero(changed))
         if n:
             mine[changed] = region[changed]
+            self._touch(np.arange(self.grid.ny)[rows][changed.any(axis=1)])
         return n
 
     def value_at(self, point: np.ndarray) -> int:
