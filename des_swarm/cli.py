@@ -172,21 +172,20 @@ def cmd_report(args: argparse.Namespace) -> int:
     """``des-swarm report``."""
     from analysis.report import write_report
 
-    try:
-        paths = write_report(Path(args.dir))
-    except ValueError as exc:
-        raise ConfigError(str(exc)) from None
-    for path in paths:
-        print(f"  wrote {path}")
-    return 0
+    return _written(write_report, Path(args.dir))
 
 
 def cmd_plot(args: argparse.Namespace) -> int:
     """``des-swarm plot``: every figure of a run, from its directory alone."""
     from .plotting import plot_run
 
+    return _written(plot_run, Path(args.dir), args.out)
+
+
+def _written(write, *args) -> int:
+    """Run a writer of files; a ValueError (bad directory) is bad input; list what it wrote."""
     try:
-        paths = plot_run(Path(args.dir), args.out)
+        paths = write(*args)
     except ValueError as exc:
         raise ConfigError(str(exc)) from None
     for path in paths:
