@@ -90,7 +90,6 @@ class Simulation:
         self.tangential = np.zeros(len(self.p), dtype=bool)  # True: eq. (21) towards ref
         self.sensors = Sensors(self.world, self.p, self.v, cfg.sensing.r_s)
         self.gains = Gains.from_config(cfg.control)
-        self.centres = self.world.grid.centres()
         self.faults = Faults(cfg.faults, self.n)
         self.failed = np.zeros(self.n, dtype=bool)  # agents stopped by an agent failure
         self.channel = Channel(

@@ -1,0 +1,67 @@
+"""Anti-flocking target selection: the windowed search equals eq. (16) over the whole grid."""
+
+import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from des_swarm.config import RecalcConfig, TargetingConfig, WorldConfig
+from des_swarm.targeting import CROSSED, IN_RANGE, KNOWN, TOO_CLOSE, Report, benefit, check, select
+from des_swarm.world import World
+
+WORLD = World(WorldConfig(x_range=(-30.0, 30.0), y_range=(-20.0, 20.0), obstacles=()))
+GRID = WORLD.grid
+CENTRES = GRID.centres()
+
+
+def brute_force(m, p, p_t, neighbours, r_s, cfg):
+    """Eq. (16) literally: the argmax of eq. (14) over X~, with select's relaxations."""
+    xi = benefit(m.ravel(), CENTRES, p, p_t, cfg)
+    d = np.linalg.norm(CENTRES - p, axis=1)
+    vor = np.ones(len(CENTRES), bool)
+    for q in neighbours:
+        vor &= np.linalg.norm(CENTRES - q, axis=1) >= d
+    open_ = m.ravel() == 0
+    for mask in (open_ & (d > r_s) & vor, open_ & (d > r_s), open_):
+        if mask.any():
+            return CENTRES[np.argmax(np.where(mask, xi, -1.0))]
+    return None
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    seed=st.integers(0, 10_000),
+    known=st.floats(0.0, 0.995),
+    n_neighbours=st.integers(0, 3),
+)
+def test_select_is_the_argmax_of_the_benefit(seed, known, n_neighbours):
+    rng = np.random.default_rng(seed)
+    m = np.where(rng.random(GRID.shape) < known, 1, 0).astype(np.int8)
+    m[rng.random(GRID.shape) < 0.05] = -1
+    lo, hi = WORLD.bounds
+    p, p_t = rng.uniform(lo, hi), rng.uniform(lo, hi)
+    neighbours = rng.uniform(lo, hi, size=(n_neighbours, 2))
+    cfg = TargetingConfig()
+    got = select(m, GRID, p, p_t, neighbours, 10.0, cfg)
+    want = brute_force(m, p, p_t, neighbours, 10.0, cfg)
+    if want is None:
+        assert got is None
+    else:
+        np.testing.assert_array_equal(got, want)
+
+
+def test_criteria():
+    cfg = RecalcConfig()
+    p, target = np.array([0.0, 0.0]), np.array([30.0, 0.0])
+    assert check(p, np.array([5.0, 0.0]), 0, 0.0, {}, 10.0, cfg).reason == IN_RANGE
+    assert check(p, target, 1, 0.0, {}, 10.0, cfg).reason == KNOWN
+    assert check(p, target, 0, 0.0, {}, 10.0, cfg).reason is None
+    # j sits next to our target and is heading for a target next to us: swap.
+    crossed = {1: Report(0.0, np.array([29.0, 1.0]), np.array([1.0, 1.0]))}
+    d = check(p, target, 0, 0.0, crossed, 10.0, cfg)
+    assert d.reason == CROSSED and d.swap_with == 1
+    # j's target is within r_s of ours and j is nearer its own: we recalculate, avoiding it.
+    close = {2: Report(0.0, np.array([31.0, 9.0]), np.array([30.0, 5.0]))}
+    d = check(p, target, 0, 0.0, close, 10.0, cfg)
+    assert d.reason == TOO_CLOSE and np.allclose(d.exclude[0], [30.0, 5.0])
+    off = RecalcConfig(too_close=False, crossed=False)
+    assert check(p, target, 0, 0.0, {**crossed, **close}, 10.0, off).reason is None
