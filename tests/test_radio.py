@@ -7,7 +7,7 @@ import pytest
 import simpy
 
 import des_swarm as ds
-from des_swarm.clock import seconds, ticks
+from des_swarm.clock import ticks
 from des_swarm.config import RadioConfig
 from des_swarm.radio import DELIVERED, LOST, OUT_OF_RANGE, QUEUE, Channel
 
@@ -116,4 +116,3 @@ def test_every_receiver_is_accounted_for():
     assert len(m) == r.summary["messages_delivered"] + r.summary["messages_dropped"]
     per_msg = m.groupby(["kind", "sender", "seq"]).size()
     assert set(per_msg[per_msg.index.get_level_values("kind") == "beacon"]) == {2}
-    assert seconds(1) > 0
