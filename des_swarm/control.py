@@ -177,3 +177,33 @@ def tangential_velocity(v: np.ndarray, normal: np.ndarray, mu: np.ndarray) -> np
     """
     along = normal[:, 0] * v[:, 0] + normal[:, 1] * v[:, 1]
     return mu[:, None] * (v - along[:, None] * normal)
+
+
+def control_input(
+    p: np.ndarray,
+    v: np.ndarray,
+    ref: np.ndarray,
+    dist2: np.ndarray,
+    contact,
+    neighbour_range: float,
+    r_s: float,
+    g: Gains,
+    tangential: np.ndarray | None = None,
+    c_n: float = 0.0,
+) -> np.ndarray:
+    """``u_i = u_alpha + u_beta + u_gamma`` of eq. (6) for every agent, in one array pass.
+
+    Agent i's row uses only what agent i measures: neighbours within
+    ``neighbour_range`` (``dist2``: squared distances, inf on the diagonal) and
+    the obstacle and wall points of ``contact`` (a :class:`des_swarm.world.Contact`)
+    within r_s. Rows flagged in ``tangential`` track ``ref`` by eq. (21), the
+    others by eq. (13).
+    """
+    i, j = np.nonzero(dist2 < neighbour_range**2)
+    a, k = np.nonzero(contact.distance < r_s)
+    vhat = tangential_velocity(v[a], contact.normal[a, k], contact.mu[a, k])
+    nav = u_gamma(p, v, ref, g)
+    if tangential is not None and tangential.any():
+        t = tangential
+        nav[t] = u_gamma_tangential(p[t], v[t], ref[t], c_n, g)
+    return u_alpha(p, v, i, j, g) + u_beta(p, v, a, contact.point[a, k], vhat, g) + nav

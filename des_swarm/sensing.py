@@ -33,11 +33,6 @@ class Sensors:
         np.fill_diagonal(self.dist2, np.inf)
         self.contact: Contact = self.world.contacts(p, cutoff=self.r_s)
 
-    def neighbours(self, i: int, radius: float) -> tuple[np.ndarray, np.ndarray]:
-        """Positions and velocities of the agents agent ``i`` measures within ``radius``."""
-        near = self.dist2[i] < radius * radius
-        return self.p[near], self.v[near]
-
     def obstacles(
         self, i: int, radius: float, walls: bool = True
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:

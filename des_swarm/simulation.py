@@ -24,14 +24,7 @@ from .agent import Agent, EventRecord, TargetRecord
 from .clock import END, PHYSICS, PhasedTimeout, at_phase, seconds, ticks, until_next
 from .comm_metrics import TeamKnowledge
 from .config import Config
-from .control import (
-    Gains,
-    tangential_velocity,
-    u_alpha,
-    u_beta,
-    u_gamma,
-    u_gamma_tangential,
-)
+from .control import Gains, control_input
 from .faults import Faults
 from .metrics import COVERAGE_LEVELS, Recorder
 from .radio import Channel, MessageRecord
@@ -125,16 +118,19 @@ class Simulation:
         Agent i's row uses only what agent i measures: neighbours within
         ``sensing.neighbour_range``, obstacle and wall points within r_s.
         """
-        s, g, p, v = self.sensors, self.gains, self.p, self.v
-        i, j = np.nonzero(s.dist2 < self.cfg.sensing.neighbour_range**2)
-        c = s.contact
-        a, k = np.nonzero(c.distance < self.cfg.sensing.r_s)
-        vhat = tangential_velocity(v[a], c.normal[a, k], c.mu[a, k])
-        nav = u_gamma(p, v, self.ref, g)
-        if self.tangential.any():
-            t = self.tangential
-            nav[t] = u_gamma_tangential(p[t], v[t], self.ref[t], self.cfg.circumnavigation.c_n, g)
-        return u_alpha(p, v, i, j, g) + u_beta(p, v, a, c.point[a, k], vhat, g) + nav
+        cfg = self.cfg
+        return control_input(
+            self.p,
+            self.v,
+            self.ref,
+            self.sensors.dist2,
+            self.sensors.contact,
+            cfg.sensing.neighbour_range,
+            cfg.sensing.r_s,
+            self.gains,
+            self.tangential,
+            cfg.circumnavigation.c_n,
+        )
 
     def physics(self):
         """SimPy process: integrate eq. (6) for all agents every dt (semi-implicit Euler)."""

@@ -27,7 +27,7 @@ import numpy as np
 
 import des_swarm as ds
 from des_swarm import targeting
-from des_swarm.control import Gains, tangential_velocity, u_alpha, u_beta, u_gamma
+from des_swarm.control import Gains, control_input
 from des_swarm.infomap import InformationMap, join_all
 from des_swarm.sensing import Sensors
 from des_swarm.world import World
@@ -104,17 +104,13 @@ def baseline(cfg: ds.Config) -> tuple[int, float, float]:
                         both = join_all([maps[i].m, maps[j].m])
                         maps[i].m[:] = both
                         maps[j].m[:] = both
-        # eq. (6): the same control law as Simulation.control_input
-        i, j = np.nonzero(sensors.dist2 < cfg.sensing.neighbour_range**2)
-        c = sensors.contact
-        a, kk = np.nonzero(c.distance < r_s)
-        vhat = tangential_velocity(v[a], c.normal[a, kk], c.mu[a, kk])
-        u = (
-            u_alpha(p, v, i, j, g)
-            + u_beta(p, v, a, c.point[a, kk], vhat, g)
-            + u_gamma(p, v, targets, g)
+        # eq. (6): the simulator's own control law
+        v += (
+            control_input(
+                p, v, targets, sensors.dist2, sensors.contact, cfg.sensing.neighbour_range, r_s, g
+            )
+            * dt
         )
-        v += u * dt
         p += v * dt
         sensors.refresh()
     team = join_all([m.m for m in maps])
