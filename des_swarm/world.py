@@ -62,13 +62,25 @@ class Grid:
 
     def square(self, p: np.ndarray, half: float) -> tuple[slice, slice]:
         """Rows and columns of the cells whose centre is within ``half`` of ``p`` in x and in y."""
+        cols = self._span(p[0], half, self.x0, self.nx)
+        rows = self._span(p[1], half, self.y0, self.ny)
+        return rows, cols
+
+    def _span(self, x: float, half: float, origin: float, n: int) -> slice:
+        """Indices k with ``|origin + (k + 0.5) cell - x| <= half``, exactly.
+
+        Rounding the division can drop a centre that lies exactly on the edge, or
+        take one just past it; the ends are widened by one cell, then tested with
+        the same arithmetic as the brute-force comparison.
+        """
         c = self.cell
-        tol = 1e-9  # a centre exactly on the edge is inside: rounding must not drop it
-        c0 = max(int(np.ceil((p[0] - half - self.x0) / c - 0.5 - tol)), 0)
-        c1 = min(int(np.floor((p[0] + half - self.x0) / c - 0.5 + tol)) + 1, self.nx)
-        r0 = max(int(np.ceil((p[1] - half - self.y0) / c - 0.5 - tol)), 0)
-        r1 = min(int(np.floor((p[1] + half - self.y0) / c - 0.5 + tol)) + 1, self.ny)
-        return slice(r0, max(r1, r0)), slice(c0, max(c1, c0))
+        k0 = max(int(np.floor((x - half - origin) / c - 0.5)), 0)
+        k1 = max(min(int(np.ceil((x + half - origin) / c - 0.5)) + 1, n), k0)
+        while k0 < k1 and abs(origin + (k0 + 0.5) * c - x) > half:
+            k0 += 1
+        while k1 > k0 and abs(origin + (k1 - 0.5) * c - x) > half:
+            k1 -= 1
+        return slice(k0, k1) if k1 > k0 else slice(k1, k1)
 
     def window(self, p: np.ndarray, radius: float) -> tuple[slice, slice, np.ndarray]:
         """Cells whose centre lies within ``radius`` of ``p``: (row slice, col slice, mask)."""
