@@ -11,17 +11,19 @@ The Python API, for notebooks::
     ds.write_run(result, "runs/seed3")
 """
 
+from pathlib import Path
+
 from .config import Config, ConfigError, load
-from .output import (
+from .results import output as _output
+from .results.output import (
     events_frame,
     messages_frame,
     summary_frame,
     targets_frame,
     timeseries_frame,
     tracks_frame,
-    write_run,
 )
-from .simulation import Result, Simulation, run
+from .sim.simulation import Result, Simulation, run
 
 __all__ = [
     "Config",
@@ -39,3 +41,12 @@ __all__ = [
     "write_run",
 ]
 __version__ = "0.1.0"
+
+
+def write_run(result: Result, out: str | Path, figures: bool = True) -> Path:
+    """Write a run's directory: its records, maps, summary and (by default) its figures."""
+    if not figures:
+        return _output.write_run(result, out)
+    from .viz.plotting import plot_run
+
+    return _output.write_run(result, out, figures=plot_run)

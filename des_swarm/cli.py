@@ -108,8 +108,8 @@ def _fmt(value, pattern: str) -> str:
 
 def cmd_run(args: argparse.Namespace) -> int:
     """``des-swarm run``."""
-    from .output import write_run
-    from .simulation import Simulation
+    from . import write_run
+    from .sim.simulation import Simulation
 
     overrides = parse_overrides(args.overrides)
     if args.snapshots:
@@ -133,8 +133,8 @@ def cmd_run(args: argparse.Namespace) -> int:
 
 def cmd_sweep(args: argparse.Namespace) -> int:
     """``des-swarm sweep``."""
-    from . import experiment
-    from .sweep import sweep
+    from .study import experiment
+    from .study.sweep import sweep
 
     exp = experiment.load(args.experiment)
     runs = sweep(
@@ -153,7 +153,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
 
 def cmd_tune(args: argparse.Namespace) -> int:
     """``des-swarm tune``."""
-    from . import tuning
+    from .study import tuning
 
     spec = tuning.load(args.tuning)
     tuning.tune(
@@ -170,14 +170,14 @@ def cmd_tune(args: argparse.Namespace) -> int:
 
 def cmd_report(args: argparse.Namespace) -> int:
     """``des-swarm report``."""
-    from analysis.report import write_report
+    from .study.report import write_report
 
     return _written(write_report, Path(args.dir))
 
 
 def cmd_plot(args: argparse.Namespace) -> int:
     """``des-swarm plot``: every figure of a run, from its directory alone."""
-    from .plotting import plot_run
+    from .viz.plotting import plot_run
 
     return _written(plot_run, Path(args.dir), args.out)
 
@@ -195,7 +195,7 @@ def _written(write, *args) -> int:
 
 def cmd_animate(args: argparse.Namespace) -> int:
     """``des-swarm animate``: a replay of a run, from its directory alone."""
-    from .animate import animate
+    from .viz.animate import animate
 
     out = Path(args.out) if args.out else Path(args.dir) / "replay.gif"
     try:

@@ -232,7 +232,7 @@ class RecognitionConfig:
 class RadioConfig:
     """The radio every agent carries; the paper's ideal exchange within r_c is the default.
 
-    Loss models (``loss_model``, :mod:`des_swarm.links`): ``bernoulli`` uses
+    Loss models (``loss_model``, :mod:`des_swarm.comm.links`): ``bernoulli`` uses
     ``loss``; ``distance`` the log-distance path loss and logistic PER curve
     (``path_loss_exponent`` ... ``per_slope``); ``gilbert_elliott`` the
     two-state bursty channel (``ge_*``). ``line_of_sight``, ``medium`` and
@@ -350,7 +350,7 @@ class MetricsConfig:
 
 @dataclass(frozen=True)
 class FaultsConfig:
-    """Scheduled degradation (:mod:`des_swarm.faults`); all empty by default."""
+    """Scheduled degradation (:mod:`des_swarm.comm.faults`); all empty by default."""
 
     blackouts: tuple[tuple[float, float], ...] = _f(
         (), "[[t_start, t_end], ...] (s): every radio is off for t_start <= t < t_end"

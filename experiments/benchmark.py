@@ -26,11 +26,11 @@ from pathlib import Path
 import numpy as np
 
 import des_swarm as ds
-from des_swarm import targeting
-from des_swarm.control import Gains, control_input
-from des_swarm.infomap import InformationMap, join_all
-from des_swarm.sensing import Sensors
-from des_swarm.world import World
+from des_swarm.model import targeting
+from des_swarm.model.control import Gains, control_input
+from des_swarm.model.infomap import InformationMap, join_all
+from des_swarm.model.sensing import Sensors
+from des_swarm.model.world import World
 
 HERE = Path(__file__).parent
 

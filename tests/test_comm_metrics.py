@@ -1,4 +1,4 @@
-"""Communication metrics (des_swarm.comm_metrics) and the relay policy."""
+"""Communication metrics (des_swarm.sim.comm_metrics) and the relay policy."""
 
 import math
 
@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 import des_swarm as ds
-from des_swarm import comm_metrics
-from des_swarm.infomap import OCCUPIED, join_all
+from des_swarm.model.infomap import OCCUPIED, join_all
+from des_swarm.sim import comm_metrics
 
 NO_OBSTACLES = {"world.obstacles": []}
 

@@ -1,4 +1,4 @@
-"""des_swarm.control: eqs. (3)-(5) and (9)-(13) of the paper."""
+"""des_swarm.model.control: eqs. (3)-(5) and (9)-(13) of the paper."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from des_swarm.config import ControlConfig
-from des_swarm.control import (
+from des_swarm.model.control import (
     Gains,
     bounded,
     bump,

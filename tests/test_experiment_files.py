@@ -6,7 +6,7 @@ from pathlib import Path
 import pytest
 
 import des_swarm as ds
-from des_swarm import experiment, tuning
+from des_swarm.study import experiment, tuning
 
 FILES = sorted((Path(__file__).parents[1] / "experiments").rglob("*.toml"))
 

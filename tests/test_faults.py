@@ -1,4 +1,4 @@
-"""Scheduled degradation: blackouts, radio failures, agent failures (des_swarm.faults)."""
+"""Scheduled degradation: blackouts, radio failures, agent failures (des_swarm.comm.faults)."""
 
 import tomllib
 
@@ -8,9 +8,9 @@ import simpy
 
 import des_swarm as ds
 from des_swarm.clock import ticks
+from des_swarm.comm.faults import Faults
+from des_swarm.comm.radio import BLACKOUT, DELIVERED, RADIO_FAILED, Channel
 from des_swarm.config import ConfigError, FaultsConfig, RadioConfig, from_dict
-from des_swarm.faults import Faults
-from des_swarm.radio import BLACKOUT, DELIVERED, RADIO_FAILED, Channel
 
 STARTS = [[-30.0, -35.0], [-10.0, -35.0], [10.0, -40.0]]  # within r_c of each other
 

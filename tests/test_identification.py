@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 import des_swarm as ds
-from des_swarm.circumnavigation import (
+from des_swarm.model.circumnavigation import (
     FOLLOW,
     ROUND,
     TRACK,

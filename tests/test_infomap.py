@@ -1,4 +1,4 @@
-"""des_swarm.infomap: the lattice join, order-independent merging, disc sensing, occupation."""
+"""des_swarm.model.infomap: the lattice join, order-free merging, disc sensing, occupation."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
-from des_swarm.infomap import (
+from des_swarm.model.infomap import (
     IDENTIFIED,
     OCCUPIED,
     UNIDENTIFIED,
@@ -20,7 +20,7 @@ from des_swarm.infomap import (
     newer,
     rank,
 )
-from des_swarm.world import Grid
+from des_swarm.model.world import Grid
 
 SHAPE = (6, 7)
 VALUES = st.sampled_from([UNIDENTIFIED, IDENTIFIED, OCCUPIED])

@@ -1,4 +1,4 @@
-"""Link models, line of sight, the shared medium and the MTU (des_swarm.links, radio, messages)."""
+"""Link models, line of sight, the shared medium and the MTU (comm.links, comm.radio, messages)."""
 
 import math
 import tomllib
@@ -9,12 +9,12 @@ import simpy
 
 import des_swarm as ds
 from des_swarm.clock import ticks
+from des_swarm.comm.links import Bernoulli, GilbertElliott, LogDistance, make_link
+from des_swarm.comm.messages import decode_map, encode_map, encode_map_packets
+from des_swarm.comm.radio import BLOCKED, DELIVERED, LOST, Channel
 from des_swarm.config import ConfigError, ObstacleSpec, RadioConfig, WorldConfig, from_dict
-from des_swarm.infomap import IDENTIFIED, OCCUPIED, InformationMap, join
-from des_swarm.links import Bernoulli, GilbertElliott, LogDistance, make_link
-from des_swarm.messages import decode_map, encode_map, encode_map_packets
-from des_swarm.radio import BLOCKED, DELIVERED, LOST, Channel
-from des_swarm.world import World
+from des_swarm.model.infomap import IDENTIFIED, OCCUPIED, InformationMap, join
+from des_swarm.model.world import World
 
 
 def channel(positions, world=None, **radio):

@@ -1,4 +1,4 @@
-"""des_swarm.messages: byte encodings of beacons and map regions."""
+"""des_swarm.comm.messages: byte encodings of beacons and map regions."""
 
 from __future__ import annotations
 
@@ -10,9 +10,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
-from des_swarm.infomap import IDENTIFIED, OCCUPIED, UNIDENTIFIED
-from des_swarm.messages import decode_beacon, decode_map, encode_beacon, encode_map
-from des_swarm.world import Grid
+from des_swarm.comm.messages import decode_beacon, decode_map, encode_beacon, encode_map
+from des_swarm.model.infomap import IDENTIFIED, OCCUPIED, UNIDENTIFIED
+from des_swarm.model.world import Grid
 
 coords = st.floats(-1e4, 1e4, allow_nan=False, allow_infinity=False)
 times = st.floats(0.0, 1e7, allow_nan=False, allow_infinity=False)

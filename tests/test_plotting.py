@@ -13,10 +13,10 @@ import pytest
 from PIL import Image, ImageChops
 
 import des_swarm as ds
-from des_swarm import replay as replay_mod
-from des_swarm.animate import animate, frame_times
-from des_swarm.plotting import FIGURES, load_run, plot_run
-from des_swarm.replay import MODES, ReplayRecorder
+from des_swarm.sim import replay as replay_mod
+from des_swarm.sim.replay import MODES, ReplayRecorder
+from des_swarm.viz.animate import animate, frame_times
+from des_swarm.viz.plotting import FIGURES, load_run, plot_run
 
 T_MAX = 15.0
 

@@ -8,8 +8,8 @@ import simpy
 
 import des_swarm as ds
 from des_swarm.clock import ticks
+from des_swarm.comm.radio import DELIVERED, LOST, OUT_OF_RANGE, QUEUE, Channel
 from des_swarm.config import RadioConfig
-from des_swarm.radio import DELIVERED, LOST, OUT_OF_RANGE, QUEUE, Channel
 
 
 def channel(positions, **radio):

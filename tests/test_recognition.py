@@ -1,4 +1,4 @@
-"""Tests of des_swarm.recognition (paper Sec. 4.3, Appendix A).
+"""Tests of des_swarm.model.recognition (paper Sec. 4.3, Appendix A).
 
 Sensed sequences are generated as a moving agent produces them: the agent follows the level
 set at a constant offset (6 m) around the obstacle with constant speed, sampled every 0.05 s,
@@ -20,7 +20,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from des_swarm.recognition import (
+from des_swarm.model.recognition import (
     Circle,
     ObstacleRecognizer,
     Polygon,

@@ -1,4 +1,4 @@
-"""The sweep reporting layer (analysis.report) on small synthetic sweep directories."""
+"""The sweep reporting layer (des_swarm.study.report) on small synthetic sweep directories."""
 
 from __future__ import annotations
 
@@ -12,7 +12,7 @@ import pytest
 import tomli_w
 from scipy import stats
 
-from analysis import report
+from des_swarm.study import report
 
 T975_2 = stats.t.ppf(0.975, 2)  # 3 values -> 2 degrees of freedom
 

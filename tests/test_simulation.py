@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 import des_swarm as ds
-from des_swarm.infomap import UNIDENTIFIED
+from des_swarm.model.infomap import UNIDENTIFIED
 
 
 def short(t_max=20.0, **over):

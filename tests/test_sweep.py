@@ -11,9 +11,9 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from des_swarm import experiment
 from des_swarm.config import ConfigError
-from des_swarm.sweep import sweep
+from des_swarm.study import experiment
+from des_swarm.study.sweep import sweep
 
 ROOT = Path(__file__).parents[1]
 

@@ -5,8 +5,17 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from des_swarm.config import RecalcConfig, TargetingConfig, WorldConfig
-from des_swarm.targeting import CROSSED, IN_RANGE, KNOWN, TOO_CLOSE, Report, benefit, check, select
-from des_swarm.world import World
+from des_swarm.model.targeting import (
+    CROSSED,
+    IN_RANGE,
+    KNOWN,
+    TOO_CLOSE,
+    Report,
+    benefit,
+    check,
+    select,
+)
+from des_swarm.model.world import World
 
 WORLD = World(WorldConfig(x_range=(-30.0, 30.0), y_range=(-20.0, 20.0), obstacles=()))
 GRID = WORLD.grid

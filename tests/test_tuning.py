@@ -3,8 +3,8 @@
 import pandas as pd
 import pytest
 
-from des_swarm import tuning
 from des_swarm.config import ConfigError
+from des_swarm.study import tuning
 
 SMALL = """
 objective = "time_to_coverage_99"

@@ -1,4 +1,4 @@
-"""des_swarm.world: grid, ground truth, closest obstacle points, walls, agent placement."""
+"""des_swarm.model.world: grid, ground truth, closest obstacle points, walls, agent placement."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from des_swarm.config import Config, ConfigError, ObstacleSpec, WorldConfig
-from des_swarm.world import WALL, Grid, World
+from des_swarm.model.world import WALL, Grid, World
 
 CIRCLE = ObstacleSpec(kind="circle", center=(3.3, -2.7), radius=3.1)
 QUAD_CCW = ObstacleSpec(

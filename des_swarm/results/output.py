@@ -19,8 +19,8 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from .radio import MessageRecord
-from .simulation import Result
+from ..comm.radio import MessageRecord
+from ..sim.simulation import Result
 
 
 def _umask() -> int:
@@ -102,8 +102,18 @@ def _csv(frame: pd.DataFrame) -> Callable[[io.IOBase], None]:
     return lambda f: frame.to_csv(f, index=False)
 
 
-def write_run(result: Result, out: str | Path, figures: bool = True) -> Path:
-    """Write a run's output directory (see the README for the files)."""
+def write_run(
+    result: Result, out: str | Path, figures: Callable[[Result, Path], Any] | None = None
+) -> Path:
+    """Write a run's output directory (see the README for the files).
+
+    Args:
+        result: The run.
+        out: The directory.
+        figures: Draws the run's figures into the directory, e.g.
+            :func:`des_swarm.viz.plotting.plot_run`; the figures live in a higher
+            layer, so they are passed in (``des_swarm.write_run`` passes them).
+    """
     out = Path(out)
     cfg_text = result.config.to_toml()
     atomic_write(out / "config.toml", lambda f: f.write(cfg_text))
@@ -117,10 +127,8 @@ def write_run(result: Result, out: str | Path, figures: bool = True) -> Path:
         atomic_write(
             out / "replay.npz", lambda f: np.savez_compressed(f, **result.replay), binary=True
         )
-    if figures:
-        from .plotting import plot_run
-
-        plot_run(result, out)
+    if figures is not None:
+        figures(result, out)
     summary = _jsonable(result.summary)
     atomic_write(out / "summary.json", lambda f: json.dump(summary, f, indent=2))
     return out

@@ -1,6 +1,6 @@
 """Link models: whether one reception of one message is lost.
 
-Each model implements the :class:`des_swarm.radio.LinkModel` hook,
+Each model implements the :class:`des_swarm.comm.radio.LinkModel` hook,
 ``lost(distance, message, receiver) -> bool``. The channel builds one model
 per transmitter, with that transmitter's own loss stream, and asks it once
 for **every** addressed receiver of every message it delivers, whatever
@@ -16,14 +16,14 @@ the other models existed.
   state per directed link.
 
 Line of sight (``radio.line_of_sight``) is not a loss model: it is geometry,
-checked by the channel (:meth:`des_swarm.world.World.segments_blocked`).
+checked by the channel (:meth:`des_swarm.model.world.World.segments_blocked`).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from .config import RadioConfig
+from ..config import RadioConfig
 from .messages import Message
 
 

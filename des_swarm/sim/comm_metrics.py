@@ -1,11 +1,11 @@
 """Communication metrics: connectivity, age of information, map lag, redundant sensing.
 
-Sampled by the recorder (:mod:`des_swarm.metrics`) every ``metrics.period``,
+Sampled by the recorder (:mod:`des_swarm.sim.metrics`) every ``metrics.period``,
 as columns of the time series, and summarised over the run:
 
 * **Communication graph** (networkx): one node per agent, an edge between two
   agents whose radios work, that are closer than ``radio.range`` and, with
-  ``radio.line_of_sight``, see each other (:meth:`des_swarm.radio.Channel.links`,
+  ``radio.line_of_sight``, see each other (:meth:`des_swarm.comm.radio.Channel.links`,
   the tests the channel applies to a delivery, without the random loss). A
   dead radio is an isolated node. Per sample ``components`` (connected
   components) and ``connected`` (one component); summary
@@ -26,7 +26,7 @@ as columns of the time series, and summarised over the run:
   sensed cells). :class:`TeamKnowledge` keeps, per cell, the tick at which the
   team first knew it. Maps only grow and a merge only carries what its sender
   knew, so the team learns a cell only by an agent's own sensing or fill: the
-  agents report those (:meth:`des_swarm.agent.Agent.sense`), and a cell new to
+  agents report those (:meth:`des_swarm.sim.agent.Agent.sense`), and a cell new to
   agent i that the team knew at an earlier tick was known to a teammate. Cells
   two agents sense first in the same instant count for neither, whatever their
   order within the phase.

@@ -12,7 +12,7 @@ label, a star where an obstacle was recognised, and a clock.
 
 Two sources, in this order:
 
-* ``replay.npz`` (:mod:`des_swarm.replay`): the team map at every sample,
+* ``replay.npz`` (:mod:`des_swarm.sim.replay`): the team map at every sample,
   positions, velocities (headings) and navigation modes.
 * otherwise ``maps.npz`` and ``tracks.csv``: positions every
   ``metrics.period``, headings from consecutive positions, modes from
@@ -42,8 +42,8 @@ from matplotlib.lines import Line2D
 from matplotlib.patches import Polygon as PolygonPatch
 from PIL import Image
 
-from . import replay as replay_mod
-from .clock import ticks
+from ..clock import ticks
+from ..sim import replay as replay_mod
 from .plotting import (
     CELL_HANDLES,
     HALO,
@@ -99,7 +99,7 @@ class Timeline:
     """The run's state at any time: positions, headings, modes and the team map's frames.
 
     Args:
-        run: The run's data (:func:`des_swarm.plotting.load_run`).
+        run: The run's data (:func:`des_swarm.viz.plotting.load_run`).
         replay: The arrays of ``replay.npz``, or ``None`` to use the tracks and snapshots.
     """
 
@@ -379,8 +379,8 @@ class _Scene:
         self._animate()
 
     def _prepare_radio(self) -> None:
-        from .faults import Faults
-        from .world import World
+        from ..comm.faults import Faults
+        from ..model.world import World
 
         cfg = self.cfg
         self.range2 = cfg.radio.range**2

@@ -22,14 +22,14 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
-from des_swarm.plotting import STYLE as RUN_STYLE
+from .plotting import STYLE as RUN_STYLE
 
 COLOURS = ("#0072B2", "#D55E00", "#009E73", "#CC79A7", "#E69F00", "#56B4E9", "#000000")
 LINESTYLES = ("-", "--", ":", "-.", (0, (5, 1, 1, 1, 1, 1)), (0, (1, 1)))
 MARKERS = ("o", "s", "^", "D", "v", "P", "X", "*")
 
 STYLE = {**RUN_STYLE, "axes.grid": True, "grid.alpha": 0.3}
-"""The run figures' style (des_swarm.plotting), with a light grid for the sweep plots."""
+"""The run figures' style (des_swarm.viz.plotting), with a light grid for the sweep plots."""
 
 
 def styles(n: int) -> list[dict[str, Any]]:
@@ -67,7 +67,7 @@ def coverage_figure(curves: pd.DataFrame, order: Sequence[str] | None = None) ->
     """Mean coverage (%) over time per level, with its 95 % band.
 
     Args:
-        curves: :func:`analysis.report.coverage_curves` output.
+        curves: :func:`des_swarm.study.report.coverage_curves` output.
         order: Level labels in the order to draw them (default: first appearance).
 
     Returns:

@@ -2,9 +2,9 @@
 
 A :class:`ReplayRecorder` samples the run every ``period`` seconds in the
 RECORD phase, first in each instant (:mod:`des_swarm.clock`), so a sample at
-t sees the state at t, as :class:`des_swarm.metrics.Recorder` does. Per
+t sees the state at t, as :class:`des_swarm.sim.metrics.Recorder` does. Per
 sample it keeps the agents' positions and velocities (float32), each
-agent's navigation mode (:mod:`des_swarm.circumnavigation`) and the team map
+agent's navigation mode (:mod:`des_swarm.model.circumnavigation`) and the team map
 (the join of the agents' maps) as the **cells that changed** since the
 previous sample: a flat index (int32) and the new value (int8) per changed
 cell. The team map only gains knowledge, so a 100 x 100 map that fills in
@@ -36,9 +36,9 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .circumnavigation import FOLLOW, ROUND, TRACK
-from .clock import RECORD, at_phase, seconds, ticks, until_next
-from .infomap import join_all
+from ..clock import RECORD, at_phase, seconds, ticks, until_next
+from ..model.circumnavigation import FOLLOW, ROUND, TRACK
+from ..model.infomap import join_all
 
 if TYPE_CHECKING:
     from .simulation import Simulation

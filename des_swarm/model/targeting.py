@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .config import RecalcConfig, TargetingConfig
+from ..config import RecalcConfig, TargetingConfig
 from .infomap import UNIDENTIFIED
 from .world import Grid
 

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .config import ControlConfig
+from ..config import ControlConfig
 
 
 def sigma_norm(z: np.ndarray, eps: float) -> np.ndarray:
@@ -195,7 +195,7 @@ def control_input(
 
     Agent i's row uses only what agent i measures: neighbours within
     ``neighbour_range`` (``dist2``: squared distances, inf on the diagonal) and
-    the obstacle and wall points of ``contact`` (a :class:`des_swarm.world.Contact`)
+    the obstacle and wall points of ``contact`` (a :class:`des_swarm.model.world.Contact`)
     within r_s. Rows flagged in ``tangential`` track ``ref`` by eq. (21), the
     others by eq. (13).
     """

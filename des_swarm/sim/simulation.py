@@ -6,7 +6,7 @@ Randomness: one ``numpy.random.SeedSequence(seed)`` is spawned into a
 placement stream and a radio stream (which spawns one stream per
 transmitter), so changing the radio never moves the start positions.
 
-Faults (:mod:`des_swarm.faults`): a failed agent's row of the physics is
+Faults (:mod:`des_swarm.comm.faults`): a failed agent's row of the physics is
 held at rest; everything else about it (its body, its frozen map) stays.
 """
 
@@ -20,17 +20,17 @@ from typing import Any
 import numpy as np
 import simpy
 
+from ..clock import END, PHYSICS, PhasedTimeout, at_phase, seconds, ticks, until_next
+from ..comm.faults import Faults
+from ..comm.radio import Channel, MessageRecord
+from ..config import Config
+from ..model.control import Gains, control_input
+from ..model.sensing import Sensors
+from ..model.world import World
 from .agent import Agent, EventRecord, TargetRecord
-from .clock import END, PHYSICS, PhasedTimeout, at_phase, seconds, ticks, until_next
 from .comm_metrics import TeamKnowledge
-from .config import Config
-from .control import Gains, control_input
-from .faults import Faults
 from .metrics import COVERAGE_LEVELS, Recorder
-from .radio import Channel, MessageRecord
 from .replay import ReplayRecorder
-from .sensing import Sensors
-from .world import World
 
 
 @dataclass

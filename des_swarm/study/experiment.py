@@ -38,8 +38,8 @@ from typing import Any
 
 import tomli_w
 
-from . import config as cfgmod
-from .config import Config, ConfigError
+from .. import config as cfgmod
+from ..config import Config, ConfigError
 
 KEYS = (
     "scenario",

@@ -17,7 +17,7 @@ robot would send:
   a circle in 15 bytes, a polygon in 3 + 8 per vertex.
 
 Extension point: a new kind needs an ``encode_*``/``decode_*`` pair here and
-a branch in :meth:`des_swarm.agent.Agent.receive`.
+a branch in :meth:`des_swarm.sim.agent.Agent.receive`.
 """
 
 from __future__ import annotations
@@ -28,8 +28,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .infomap import IDENTIFIED, OCCUPIED
-from .recognition import Circle, Polygon
+from ..model.infomap import IDENTIFIED, OCCUPIED
+from ..model.recognition import Circle, Polygon
 
 BEACON = "beacon"
 MAP = "map"

@@ -1,13 +1,13 @@
 """What a run measures: the team's coverage over time, safety margins, traffic.
 
 The communication metrics (connectivity, age of information, map lag,
-redundant sensing) are computed by :mod:`des_swarm.comm_metrics` in the same
+redundant sensing) are computed by :mod:`des_swarm.sim.comm_metrics` in the same
 samples.
 
 The recorder samples in the RECORD phase, first in each instant, so a sample
 at t sees the state at t. Safety extremes are updated after every physics
 step. It emits plain records (dicts); pandas lives at the edge
-(:mod:`des_swarm.output`).
+(:mod:`des_swarm.results.output`).
 """
 
 from __future__ import annotations
@@ -16,9 +16,9 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from ..clock import RECORD, at_phase, seconds, ticks, until_next
+from ..model.infomap import join_all
 from . import comm_metrics
-from .clock import RECORD, at_phase, seconds, ticks, until_next
-from .infomap import join_all
 
 if TYPE_CHECKING:
     from .simulation import Simulation
@@ -102,7 +102,7 @@ class Recorder:
         self.distance += np.hypot(step[:, 0], step[:, 1])
 
     def comm_summary(self) -> dict[str, Any]:
-        """The run's communication metrics (:func:`des_swarm.comm_metrics.summarise`)."""
+        """The run's communication metrics (:func:`des_swarm.sim.comm_metrics.summarise`)."""
         agents = self.sim.agents
         return comm_metrics.summarise(
             self.rows,

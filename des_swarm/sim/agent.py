@@ -17,7 +17,7 @@ phases of :mod:`des_swarm.clock`):
 * :meth:`Agent.receive`: take messages from the inbox as the channel
   delivers them; beacons update the neighbour table, maps are joined into M_i.
 
-:meth:`Agent.stop` (an agent failure, :mod:`des_swarm.faults`) interrupts
+:meth:`Agent.stop` (an agent failure, :mod:`des_swarm.comm.faults`) interrupts
 every one of them with ``Process.interrupt``; each ends cleanly at its
 current ``yield``.
 
@@ -26,8 +26,8 @@ sensed or filled itself, and sends only that: the receivers still join it
 into their maps, but nothing travels further than one hop.
 
 A map merge, end to end: ``sensing`` writes M_i; ``map_exchange`` encodes the
-cells newer than ``peer_view[j]`` (:mod:`des_swarm.messages`) and hands them to
-the radio (:mod:`des_swarm.radio`); the channel delivers them to j's inbox;
+cells newer than ``peer_view[j]`` (:mod:`des_swarm.comm.messages`) and hands them to
+the radio (:mod:`des_swarm.comm.radio`); the channel delivers them to j's inbox;
 j's ``receive`` joins them into M_j (:meth:`InformationMap.merge`).
 """
 
@@ -40,12 +40,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 import simpy
 
-from . import targeting
-from .circumnavigation import TRACK, Circumnavigator
-from .circumnavigation import Params as NavParams
-from .clock import CONTROL, DECIDE, SEND, SENSE, at_phase, seconds, ticks, until_next
-from .infomap import OCCUPIED, UNIDENTIFIED, InformationMap, join, newer
-from .messages import (
+from ..clock import CONTROL, DECIDE, SEND, SENSE, at_phase, seconds, ticks, until_next
+from ..comm.messages import (
     BEACON,
     MAP,
     SHAPE,
@@ -56,7 +52,11 @@ from .messages import (
     encode_map_packets,
     encode_shape,
 )
-from .recognition import (
+from ..model import targeting
+from ..model.circumnavigation import TRACK, Circumnavigator
+from ..model.circumnavigation import Params as NavParams
+from ..model.infomap import OCCUPIED, UNIDENTIFIED, InformationMap, join, newer
+from ..model.recognition import (
     Circle,
     ObstacleRecognizer,
     Polygon,
@@ -65,7 +65,7 @@ from .recognition import (
     polygon_cells,
     polygon_vertex_cells,
 )
-from .world import WALL
+from ..model.world import WALL
 
 if TYPE_CHECKING:
     from .simulation import Simulation
@@ -208,7 +208,7 @@ class Agent:
 
         Also counts what was new: ``sensed_cells``, the disc cells new to M_i, and
         ``redundant_cells``, those of them a teammate knew before this instant
-        (:class:`des_swarm.comm_metrics.TeamKnowledge`). The window watched is the
+        (:class:`des_swarm.sim.comm_metrics.TeamKnowledge`). The window watched is the
         disc's square grown by one cell, so it holds the cell of every obstacle
         point within r_s.
         """

@@ -5,7 +5,7 @@ A sweep directory ``DIR`` holds ``experiment.toml`` (the resolved experiment),
 run). Every function here takes the directory (or a :class:`Sweep` from
 :func:`load`) so a notebook can use them one at a time::
 
-    from analysis import report
+    from des_swarm.study import report
 
     sweep = report.load("runs/sweep")
     report.summarise(sweep)          # long table: level x metric
@@ -48,8 +48,8 @@ import numpy as np
 import pandas as pd
 from scipy import stats
 
-from des_swarm.experiment import flatten_keys
-from des_swarm.output import atomic_write
+from ..results.output import atomic_write
+from .experiment import flatten_keys
 
 CONFIDENCE = 0.95
 """Coverage probability of every interval in this module."""
@@ -787,7 +787,7 @@ def factor_label(factor: str) -> str:
     if _FACTOR_UNITS is None:
         _FACTOR_UNITS = {}
         try:
-            from des_swarm.config import reference
+            from ..config import reference
 
             for key, _default, doc in reference():
                 hit = re.search(r"\(([A-Za-z/%^0-9 ]{1,10})\)", doc)
@@ -1040,7 +1040,7 @@ def write_report(dir: str | os.PathLike[str]) -> list[Path]:
     Returns:
         The paths written, in that order.
     """
-    from . import plots
+    from ..viz import sweep_plots as plots
 
     sweep = load(dir)
     summary = summarise(sweep)
@@ -1089,15 +1089,15 @@ def write_report(dir: str | os.PathLike[str]) -> list[Path]:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """``python -m analysis.report DIR``: write the report and list the files."""
+    """``python -m des_swarm.study.report DIR``: write the report and list the files."""
     args = list(sys.argv[1:] if argv is None else argv)
     if len(args) != 1:
-        sys.stderr.write("usage: python -m analysis.report SWEEP_DIR\n")
+        sys.stderr.write("usage: python -m des_swarm.study.report SWEEP_DIR\n")
         return 2
     try:
         paths = write_report(args[0])
     except ValueError as e:
-        sys.stderr.write(f"analysis.report: error: {e}\n")
+        sys.stderr.write(f"des_swarm.study.report: error: {e}\n")
         return 2
     sys.stdout.write("".join(f"{p}\n" for p in paths))
     return 0

@@ -1,4 +1,4 @@
-"""Figures of one run, from a live :class:`~des_swarm.simulation.Result` or from its directory.
+"""Figures of one run, from a live :class:`~des_swarm.sim.simulation.Result` or from its directory.
 
 Every figure function takes a *run*: either a ``Result`` or a :class:`RunData`,
 which :func:`load_run` builds from a run's output directory alone (no
@@ -36,13 +36,13 @@ from matplotlib.patches import Circle as CirclePatch
 from matplotlib.patches import Patch
 from matplotlib.patches import Polygon as PolygonPatch
 
-from .config import Config
+from ..config import Config
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
     from matplotlib.image import AxesImage
 
-    from .simulation import Result
+    from ..sim.simulation import Result
 
 # Map values -1, 0, 1 -> occupied (grey), unidentified (blue), identified (yellow).
 MAP_COLOURS = ("#8c8c8c", "#1f3b73", "#f2d94e")
@@ -130,7 +130,7 @@ class RunData:
     @classmethod
     def from_result(cls, result: Result) -> RunData:
         """The same data from a live result (no files)."""
-        from .output import events_frame, messages_frame, timeseries_frame
+        from ..results.output import events_frame, messages_frame, timeseries_frame
 
         return cls(
             config=result.config,
@@ -159,7 +159,7 @@ def load_run(directory: str | Path) -> RunData:
     Raises:
         ValueError: The directory or one of the files it needs is missing.
     """
-    from .config import load
+    from ..config import load
 
     d = Path(directory)
     if not d.is_dir():
@@ -655,7 +655,7 @@ def plot_run(run: RunData | Result | str | Path, out: str | Path | None = None) 
     Raises:
         ValueError: No output directory: ``run`` is not a directory and ``out`` is not given.
     """
-    from .output import atomic_write
+    from ..results.output import atomic_write
 
     data = load_run(run) if isinstance(run, str | Path) else as_run(run)
     target = Path(out) if out is not None else data.path

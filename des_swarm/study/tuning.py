@@ -28,7 +28,7 @@ The objective is the mean over the search seeds; a run that never reaches
 early holds its final coverage), maximised; the others are minimised.
 
 Every evaluation is a set of runs through the sweep machinery
-(:mod:`des_swarm.sweep`): parallel, on a process pool or Dask, and cached by
+(:mod:`des_swarm.study.sweep`): parallel, on a process pool or Dask, and cached by
 run id in ``DIR/runs``. The TPE sampler is seeded and told its results in
 a fixed order, so a resumed tuning replays the finished trials from the
 cache and continues where it stopped.
@@ -51,10 +51,10 @@ import numpy as np
 import pandas as pd
 import tomli_w
 
-from . import config as cfgmod
-from .config import Config, ConfigError
+from .. import config as cfgmod
+from ..config import Config, ConfigError
+from ..results.output import atomic_write
 from .experiment import RunSpec, run_id
-from .output import atomic_write
 from .sweep import SWEEP_DEFAULTS, Store, execute_all
 
 OBJECTIVES = {  # name -> direction
@@ -376,7 +376,7 @@ def _plain(x: Any) -> Any:
 
 def _holdout(tuning: Tuning, ev: Evaluator, frame: pd.DataFrame) -> pd.DataFrame:
     """Best vs defaults on the held-out seeds, paired by seed."""
-    from analysis.report import t_interval
+    from .report import t_interval
 
     seeds = range(tuning.holdout_seed, tuning.holdout_seed + tuning.holdout_replications)
     rows = []

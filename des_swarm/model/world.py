@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .config import ConfigError, WorldConfig
+from ..config import ConfigError, WorldConfig
 
 WALL = -1
 """Obstacle id reported for the area's walls."""

@@ -8,7 +8,7 @@
   good; reason ``radio_failed``. The agent keeps exploring on its own.
 * ``agent_failures = [[agent, t], ...]``: the agent stops at t. Its SimPy
   processes (sensing, controller, beacons, map exchange, receive) are ended
-  with ``Process.interrupt`` (:meth:`des_swarm.agent.Agent.stop`), its radio
+  with ``Process.interrupt`` (:meth:`des_swarm.sim.agent.Agent.stop`), its radio
   dies with it (``radio_failed``), and the physics holds it still from that
   instant on: an emergency stop to zero velocity rather than a braking law
   (with u = -c_2^gamma v it would come to rest within |v| / c_2^gamma, about
@@ -28,12 +28,12 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .clock import END, PhasedTimeout, ticks
-from .config import FaultsConfig
+from ..clock import END, PhasedTimeout, ticks
+from ..config import FaultsConfig
 from .radio import BLACKOUT, RADIO_FAILED
 
 if TYPE_CHECKING:
-    from .simulation import Simulation
+    from ..sim.simulation import Simulation
 
 
 class Faults:

@@ -6,7 +6,7 @@ A message's life, in SimPy terms:
    ``simpy.Store``; if ``radio.queue_capacity`` messages already wait for the
    air, it is dropped instead (reason ``queue``): a radio drops, it never
    blocks its agent. A radio that is off (a blackout, a failed radio, see
-   :mod:`des_swarm.faults`) drops it at once (``blackout``, ``radio_failed``).
+   :mod:`des_swarm.comm.faults`) drops it at once (``blackout``, ``radio_failed``).
 2. The radio's transmitter process takes messages one at a time (FIFO) and
    holds the air for ``size * 8 / bandwidth`` seconds: queueing behind
    earlier messages is the wait in the store. With ``radio.medium =
@@ -41,7 +41,7 @@ or release. With infinite bandwidth a transmission takes no time and never
 waits.
 
 Extension point: a :class:`LinkModel` decides loss per (sender, receiver,
-message); the models live in :mod:`des_swarm.links`.
+message); the models live in :mod:`des_swarm.comm.links`.
 """
 
 from __future__ import annotations
@@ -54,14 +54,14 @@ from typing import TYPE_CHECKING, Protocol
 import numpy as np
 import simpy
 
-from .clock import RADIO, PhasedTimeout, seconds, ticks
-from .config import RadioConfig
+from ..clock import RADIO, PhasedTimeout, seconds, ticks
+from ..config import RadioConfig
 from .links import Bernoulli, make_link
 from .messages import Message
 
 if TYPE_CHECKING:
+    from ..model.world import World
     from .faults import Faults
-    from .world import World
 
 DELIVERED = "delivered"
 DROPPED = "dropped"

@@ -11,7 +11,7 @@ The output directory::
     DIR/runs/<run_id>.ts.csv     its time series
     DIR/runs.csv                 one row per run (assembled at the end)
     DIR/timeseries.csv           every run's time series, with its run_id
-    DIR/summary.csv, summary.md, paired.csv, plots/   the report (analysis.report)
+    DIR/summary.csv, summary.md, paired.csv, plots/   the report (des_swarm.study.report)
 
 Resumable and loss-free: the driver writes each finished run atomically
 (time series first, then the JSON, whose presence marks the run done), so
@@ -34,9 +34,9 @@ from typing import Any
 import pandas as pd
 from tqdm import tqdm
 
+from ..config import from_dict
+from ..results.output import atomic_write
 from . import experiment as expmod
-from .config import from_dict
-from .output import atomic_write
 
 SWEEP_DEFAULTS = {"metrics.log_messages": False}
 """Overrides every sweep run gets unless the experiment sets them: no per-message log."""
@@ -44,7 +44,7 @@ SWEEP_DEFAULTS = {"metrics.log_messages": False}
 
 def execute(run_id: str, config: dict[str, Any], seed: int) -> dict[str, Any]:
     """Run one simulation; never raises (an exception becomes a record with status ``error``)."""
-    from .simulation import run
+    from ..sim.simulation import run
 
     t0 = time.perf_counter()
     try:
@@ -146,7 +146,7 @@ def sweep(
         scheduler: Address of a running Dask scheduler, e.g. ``tcp://10.0.0.5:8786``.
         dask_local: Start a ``dask.distributed.LocalCluster`` with ``workers`` workers.
         progress: Show a progress bar (runs done, failed, time left).
-        report: Write the report (analysis.report) at the end.
+        report: Write the report (des_swarm.study.report) at the end.
     """
     exp = prepare(exp)
     out = Path(out)
@@ -173,7 +173,7 @@ def sweep(
         bar.close()
     runs = assemble(out, specs, store)
     if report:
-        from analysis.report import write_report
+        from .report import write_report
 
         write_report(out)
     return runs

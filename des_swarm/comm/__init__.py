@@ -1,0 +1,1 @@
+"""Communication: message encodings, link models, the radio channel, fault schedules."""

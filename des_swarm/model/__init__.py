@@ -1,0 +1,1 @@
+"""The paper's models: geometry, maps, control laws, targeting, recognition, circumnavigation."""

@@ -1,0 +1,1 @@
+"""Results of one run: records as DataFrames, run directories written and read back."""

@@ -1,0 +1,1 @@
+"""The discrete-event simulation: agent processes, the run, its recorders."""

@@ -1,0 +1,1 @@
+"""Studies: experiments, sweeps, tuning and their statistics."""

@@ -1,0 +1,1 @@
+"""Figures and animations of runs and sweeps (matplotlib, no pyplot state)."""
