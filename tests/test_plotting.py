@@ -43,7 +43,7 @@ def recorded(tmp_path_factory):
     """The same kind of run in-process, with a ReplayRecorder attached (period 0.5 s)."""
     cfg = ds.load(overrides={"sim.t_max": T_MAX, "metrics.snapshots": [5.0, 10.0]})
     sim = ds.Simulation(cfg)
-    rec = ReplayRecorder(sim, 0.5)
+    rec = ReplayRecorder(sim.env, sim.world, sim.state, sim.agents, 0.5)
     result = sim.run()
     out = tmp_path_factory.mktemp("replay") / "run"
     ds.write_run(result, out)

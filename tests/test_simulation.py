@@ -101,3 +101,19 @@ def test_dead_radio_does_not_cause_collisions():
     r = ds.run(short(30.0, **{"radio.range": 0.0, "agents.start": starts}))
     assert r.summary["messages_delivered"] == 0
     assert r.summary["min_agent_distance"] > 6.0
+
+
+def test_delta_and_full_map_policies_give_identical_maps_under_an_ideal_radio():
+    """A delta carries exactly what the peer lacks, so with instant, lossless delivery
+    the maps (and so the whole run) are those of sending the full map every time."""
+    base = {"sim.t_max": 20.0, "comm.full_refresh_period": 0.0}
+    runs = {
+        policy: ds.run(ds.load(overrides={**base, "comm.map_policy": policy}), seed=2)
+        for policy in ("delta", "full")
+    }
+    delta, full = runs["delta"], runs["full"]
+    assert delta.maps.keys() == full.maps.keys()
+    for key in delta.maps:
+        np.testing.assert_array_equal(delta.maps[key], full.maps[key], err_msg=key)
+    np.testing.assert_array_equal(delta.track_p, full.track_p)
+    assert delta.summary["bytes_sent"] < full.summary["bytes_sent"]

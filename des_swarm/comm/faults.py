@@ -33,7 +33,9 @@ from ..config import FaultsConfig
 from .radio import BLACKOUT, RADIO_FAILED
 
 if TYPE_CHECKING:
-    from ..sim.simulation import Simulation
+    from collections.abc import Callable
+
+    import simpy
 
 
 class Faults:
@@ -81,18 +83,18 @@ class Faults:
         """Radios dead for good at tick ``now`` (radio and agent failures)."""
         return int(np.count_nonzero(now >= self.radio_dead_at))
 
-    def start(self, sim: Simulation) -> None:
-        """Schedule the agent failures of ``sim`` (a process, if there are any)."""
+    def start(self, env: simpy.Environment, fail: Callable[[int], None]) -> None:
+        """Schedule the agent failures: ``fail(i)`` stops agent i (a process, if any fail)."""
         if self.agent_failures:
-            sim.env.process(self._agent_failures(sim))
+            env.process(self._agent_failures(env, fail))
 
-    def _agent_failures(self, sim: Simulation):
+    def _agent_failures(self, env: simpy.Environment, fail: Callable[[int], None]):
         """SimPy process: stop each failing agent in the END phase of its instant."""
         for t, i in self.agent_failures:
             if not np.isfinite(t):
                 return
-            yield PhasedTimeout(sim.env, max(int(t) - sim.env.now, 0), END)
-            sim.fail_agent(i)
+            yield PhasedTimeout(env, max(int(t) - env.now, 0), END)
+            fail(i)
 
 
 def _ticks_or_inf(t: float) -> float:

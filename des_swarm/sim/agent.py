@@ -68,7 +68,12 @@ from ..model.recognition import (
 from ..model.world import WALL
 
 if TYPE_CHECKING:
-    from .simulation import Simulation
+    from ..comm.radio import Channel
+    from ..config import Config
+    from ..model.sensing import Sensors
+    from ..model.world import World
+    from .comm_metrics import TeamKnowledge
+    from .state import TeamState
 
 
 @dataclass(frozen=True, slots=True)
@@ -94,17 +99,42 @@ class TargetRecord:
 
 
 class Agent:
-    """Agent ``i`` of the team, with its map ``M_i``, target ``p_i^t`` and radio."""
+    """Agent ``i`` of the team, with its map ``M_i``, target ``p_i^t`` and radio.
 
-    def __init__(self, sim: Simulation, i: int):
-        self.sim = sim
-        self.env: simpy.Environment = sim.env
+    Args:
+        env: The run's environment; the agent adds its processes to it.
+        i: The agent's index: its row of ``state``.
+        cfg: The scenario.
+        world: The area and its obstacles (sensed through ``sensors`` only).
+        sensors: What every agent measures of its surroundings (Sec. 3).
+        state: The team's physical state; the agent reads its own row of ``p``
+            and ``v`` and writes its own row of ``ref`` and ``tangential``.
+        channel: The radio medium; :meth:`Channel.attach` gives the agent its
+            radio, delivering into the agent's inbox.
+        knowledge: The team's record of who knew what first (redundant sensing).
+    """
+
+    def __init__(
+        self,
+        env: simpy.Environment,
+        i: int,
+        cfg: Config,
+        world: World,
+        sensors: Sensors,
+        state: TeamState,
+        channel: Channel,
+        knowledge: TeamKnowledge,
+    ):
+        self.env = env
         self.i = i
-        cfg = sim.cfg
         self.cfg = cfg
-        self.map = InformationMap(sim.world.grid)
-        self.inbox = simpy.Store(self.env)
-        self.radio = sim.channel.attach(i, self.inbox)
+        self.world = world
+        self.sensors = sensors
+        self.state = state
+        self.knowledge = knowledge
+        self.map = InformationMap(world.grid)
+        self.inbox = simpy.Store(env)
+        self.radio = channel.attach(i, self.inbox)
         self.target: np.ndarray | None = None
         self.target_since = 0
         self.neighbours: dict[int, targeting.Report] = {}
@@ -117,7 +147,7 @@ class Agent:
         self.sensed_cells = 0  # cells this agent itself identified first (metrics)
         self.redundant_cells = 0  # ... of which a teammate already knew (metrics)
         # With relay off: what this agent sensed or filled itself, the only thing it sends.
-        self.own = None if cfg.comm.relay else InformationMap(sim.world.grid)
+        self.own = None if cfg.comm.relay else InformationMap(world.grid)
         cn = cfg.circumnavigation
         self.nav = (
             Circumnavigator(
@@ -146,7 +176,7 @@ class Agent:
         self._following: set[int] = set()  # obstacles whose point chains are being fed
         self._irregular: set[int] = set()
         self.shapes: dict[int, Circle | Polygon] = {}  # recognised, by obstacle id
-        self.filled = np.zeros(sim.world.grid.shape, dtype=bool)  # cells this agent filled
+        self.filled = np.zeros(world.grid.shape, dtype=bool)  # cells this agent filled
         self.processes = [
             self.env.process(self._until_stopped(proc()))
             for proc in (
@@ -176,12 +206,12 @@ class Agent:
     @property
     def p(self) -> np.ndarray:
         """Own position (the agent localises itself, Sec. 3)."""
-        return self.sim.p[self.i]
+        return self.state.p[self.i]
 
     @property
     def v(self) -> np.ndarray:
         """Own velocity."""
-        return self.sim.v[self.i]
+        return self.state.v[self.i]
 
     def fresh_neighbours(self) -> dict[int, targeting.Report]:
         """Neighbour reports no older than ``recalc.neighbour_timeout``."""
@@ -193,7 +223,7 @@ class Agent:
         """SimPy process: sense (SENSE phase), then recalculate the target (DECIDE phase)."""
         period = ticks(self.cfg.sensing.period)
         r_s = self.cfg.sensing.r_s
-        sensors = self.sim.sensors
+        sensors = self.sensors
         while True:
             points, _, _, ids = sensors.obstacles(self.i, r_s, walls=False)
             self.sense(self.p.copy(), r_s, points)
@@ -212,7 +242,7 @@ class Agent:
         disc's square grown by one cell, so it holds the cell of every obstacle
         point within r_s.
         """
-        grid = self.sim.world.grid
+        grid = self.world.grid
         rows, cols = grid.square(p, r_s + grid.cell)
         unknown = self.map.m[rows, cols] == UNIDENTIFIED
         fresh = self.map.sense_disc(p, r_s)
@@ -224,7 +254,7 @@ class Agent:
             self.own.occupy(points)
         if fresh or occupied:
             learnt = unknown & (self.map.m[rows, cols] != UNIDENTIFIED)
-            self.redundant_cells += self.sim.knowledge.sensed(
+            self.redundant_cells += self.knowledge.sensed(
                 rows, cols, identified, learnt, self.env.now
             )
 
@@ -264,7 +294,7 @@ class Agent:
 
     def _fill(self, k: int, shared: bool = False) -> int:
         """Mark the inside of recognised obstacle ``k`` occupied; returns the cells newly marked."""
-        grid = self.sim.world.grid
+        grid = self.world.grid
         shape = self.shapes[k]
         if isinstance(shape, Circle):
             mask = circle_cells(grid.xc, grid.yc, shape, margin=shape.tol)
@@ -275,7 +305,7 @@ class Agent:
         if self.own is not None and not shared:
             self.own.occupy_mask(mask)
         mask &= self.map.m != OCCUPIED
-        self.sim.knowledge.learnt(mask, self.env.now)
+        self.knowledge.learnt(mask, self.env.now)
         self.filled |= mask
         return self.map.occupy_mask(mask)
 
@@ -310,7 +340,7 @@ class Agent:
         previous = self.target if self.target is not None else self.p
         new = targeting.select(
             self.map.m,
-            self.sim.world.grid,
+            self.world.grid,
             self.p,
             previous,
             pos,
@@ -336,18 +366,18 @@ class Agent:
         """SimPy process: choose what u_gamma tracks: the target (eq. 13) or p_tt (eqs. 19-22).
 
         The force laws themselves (eqs. 9-13, 21) are evaluated for all agents at
-        once in the physics step (:meth:`Simulation.control_input`), each row from
+        once in the physics step (``Simulation.control_input``), each row from
         that agent's own measurements and the reference set here.
         """
         period = ticks(self.cfg.sim.control_period)
-        sim, i, nav = self.sim, self.i, self.nav
-        obstacles = sim.world.ident != WALL
+        state, i, nav = self.state, self.i, self.nav
+        obstacles = self.world.ident != WALL
         columns = np.flatnonzero(obstacles)
         yield at_phase(self.env, CONTROL)
         while True:
             target = self.target if self.target is not None else self.p
             if nav is not None and len(columns):
-                c = sim.sensors.contact
+                c = self.sensors.contact
                 k = columns[int(np.argmin(c.distance[i, columns]))]
                 event = nav.step(
                     self.p,
@@ -360,10 +390,10 @@ class Agent:
                 )
                 if event is not None:
                     self._event(f"circumnavigation_{event}", nav.obstacle)
-                sim.tangential[i] = nav.active
-                sim.ref[i] = nav.p_tt if nav.active else target
+                state.tangential[i] = nav.active
+                state.ref[i] = nav.p_tt if nav.active else target
             else:
-                sim.ref[i] = target
+                state.ref[i] = target
             yield until_next(self.env, period, CONTROL)
 
     # -- radio ----------------------------------------------------------------------------------

@@ -21,31 +21,58 @@ from ..model.infomap import join_all
 from . import comm_metrics
 
 if TYPE_CHECKING:
-    from .simulation import Simulation
+    import simpy
+
+    from ..comm.radio import Channel
+    from ..config import Config
+    from ..model.sensing import Sensors
+    from ..model.world import World
+    from .agent import Agent
+    from .state import TeamState
 
 COVERAGE_LEVELS = (50, 90, 95, 99, 100)
 
 
 class Recorder:
-    """Samples the run every ``metrics.period`` and keeps the safety extremes every step."""
+    """Samples the run every ``metrics.period`` and keeps the safety extremes every step.
 
-    def __init__(self, sim: Simulation):
-        self.sim = sim
+    Its event :attr:`full` succeeds at the first sample with full identification
+    when ``sim.stop_at_full`` is set: the run waits on it.
+    """
+
+    def __init__(
+        self,
+        env: simpy.Environment,
+        cfg: Config,
+        world: World,
+        state: TeamState,
+        agents: list[Agent],
+        sensors: Sensors,
+        channel: Channel,
+    ):
+        self.env = env
+        self.cfg = cfg
+        self.world = world
+        self.state = state
+        self.agents = agents
+        self.sensors = sensors
+        self.channel = channel
+        self.full = env.event()
         self.rows: list[dict[str, Any]] = []
         self.track_t: list[float] = []
         self.track_p: list[np.ndarray] = []
-        self.team = np.zeros(sim.world.grid.shape, dtype=np.int8)
-        free = sim.world.truth == 1
+        self.team = np.zeros(world.grid.shape, dtype=np.int8)
+        free = world.truth == 1
         self._free = free
         self._n_free = int(free.sum())
         self.min_agent_distance = np.inf
         self.min_obstacle_distance = np.inf
         self.max_outside = 0.0  # farthest any agent got outside the area (m)
-        self.distance = np.zeros(sim.n)
+        self.distance = np.zeros(state.n)
         self.full_at: float | None = None
         self.snapshots: dict[float, np.ndarray] = {}  # time -> team map, for snapshots.png
-        self._snap_ticks = sorted(ticks(t) for t in sim.cfg.metrics.snapshots)
-        sim.env.process(self.sample())
+        self._snap_ticks = sorted(ticks(t) for t in cfg.metrics.snapshots)
+        env.process(self.sample())
 
     def coverage(self) -> tuple[float, float]:
         """(coverage, accessible coverage) of the team's joined map."""
@@ -54,14 +81,14 @@ class Recorder:
 
     def sample(self):
         """SimPy process: one time-series row per period."""
-        sim = self.sim
-        period = ticks(sim.cfg.metrics.period)
-        yield at_phase(sim.env, RECORD)
+        env, agents = self.env, self.agents
+        period = ticks(self.cfg.metrics.period)
+        yield at_phase(env, RECORD)
         while True:
-            self.team = join_all([a.map.m for a in sim.agents])
+            self.team = join_all([a.map.m for a in agents])
             cov, acc = self.coverage()
-            t = seconds(sim.env.now)
-            ch = sim.channel
+            t = seconds(env.now)
+            ch = self.channel
             row = {
                 "t": t,
                 "coverage": cov,
@@ -74,36 +101,35 @@ class Recorder:
                 "min_agent_distance": self.min_agent_distance,
                 "min_obstacle_distance": self.min_obstacle_distance,
             }
-            for a in sim.agents:
+            for a in agents:
                 row[f"coverage_{a.i}"] = a.map.known_fraction()
             row |= comm_metrics.sample(
-                ch.links(), ch.heard, t, self.team, [a.map.m for a in sim.agents]
+                ch.links(), ch.heard, t, self.team, [a.map.m for a in agents]
             )
             self.rows.append(row)
-            while self._snap_ticks and self._snap_ticks[0] <= sim.env.now:
+            while self._snap_ticks and self._snap_ticks[0] <= env.now:
                 self.snapshots[seconds(self._snap_ticks.pop(0))] = self.team.copy()
             self.track_t.append(t)
-            self.track_p.append(sim.p.copy())
+            self.track_p.append(self.state.p.copy())
             if cov >= 1.0 and self.full_at is None:
                 self.full_at = t
-                if sim.cfg.sim.stop_at_full:
-                    sim.stop.succeed()
-            yield until_next(sim.env, period, RECORD)
+                if self.cfg.sim.stop_at_full:
+                    self.full.succeed()
+            yield until_next(env, period, RECORD)
 
     def after_step(self, step: np.ndarray) -> None:
         """Update the safety extremes after a physics step (called every dt)."""
-        sim = self.sim
-        s = sim.sensors
+        s, p = self.sensors, self.state.p
         self.min_agent_distance = min(self.min_agent_distance, s.min_agent_distance())
         self.min_obstacle_distance = min(self.min_obstacle_distance, s.min_obstacle_distance())
-        b = sim.world.bounds
-        out = float(np.maximum(b[0] - sim.p, sim.p - b[1]).max())
+        b = self.world.bounds
+        out = float(np.maximum(b[0] - p, p - b[1]).max())
         self.max_outside = max(self.max_outside, out)
         self.distance += np.hypot(step[:, 0], step[:, 1])
 
     def comm_summary(self) -> dict[str, Any]:
         """The run's communication metrics (:func:`des_swarm.sim.comm_metrics.summarise`)."""
-        agents = self.sim.agents
+        agents = self.agents
         return comm_metrics.summarise(
             self.rows,
             sum(a.sensed_cells for a in agents),

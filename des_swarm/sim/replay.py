@@ -41,7 +41,11 @@ from ..model.circumnavigation import FOLLOW, ROUND, TRACK
 from ..model.infomap import join_all
 
 if TYPE_CHECKING:
-    from .simulation import Simulation
+    import simpy
+
+    from ..model.world import World
+    from .agent import Agent
+    from .state import TeamState
 
 MODES = ("none", TRACK, FOLLOW, ROUND)
 """Navigation modes by code; ``none``: the agent has no navigator (circumnavigation off)."""
@@ -59,10 +63,19 @@ class ReplayRecorder:
             (0.4 s for the defaults 6 x and 15 fps).
     """
 
-    def __init__(self, sim: Simulation, period: float):
+    def __init__(
+        self,
+        env: simpy.Environment,
+        world: World,
+        state: TeamState,
+        agents: list[Agent],
+        period: float,
+    ):
         if not period > 0:
             raise ValueError(f"replay period ({period}) must be > 0 s")
-        self.sim = sim
+        self.env = env
+        self.state = state
+        self.agents = agents
         self.period = float(period)
         self._tick: list[int] = []
         self._p: list[np.ndarray] = []
@@ -70,13 +83,13 @@ class ReplayRecorder:
         self._mode: list[np.ndarray] = []
         self._index: list[np.ndarray] = []
         self._value: list[np.ndarray] = []
-        self._team = np.zeros(sim.world.grid.shape, dtype=np.int8)
+        self._team = np.zeros(world.grid.shape, dtype=np.int8)
         self._codes = {m: k for k, m in enumerate(MODES)}
-        sim.env.process(self._run())
+        env.process(self._run())
 
     def _run(self):
         """SimPy process: one sample per period, in the RECORD phase."""
-        env = self.sim.env
+        env = self.env
         period = ticks(self.period)
         yield at_phase(env, RECORD)
         while True:
@@ -85,18 +98,18 @@ class ReplayRecorder:
 
     def sample(self) -> None:
         """Record the state now (called by the process; :meth:`arrays` adds the final one)."""
-        sim = self.sim
-        team = join_all([a.map.m for a in sim.agents])
+        agents, state = self.agents, self.state
+        team = join_all([a.map.m for a in agents])
         changed = np.flatnonzero(team.ravel() != self._team.ravel())
         self._index.append(changed.astype(np.int32))
         self._value.append(team.ravel()[changed].astype(np.int8))
         self._team = team
-        self._tick.append(sim.env.now)
-        self._p.append(sim.p.astype(np.float32))
-        self._v.append(sim.v.astype(np.float32))
+        self._tick.append(self.env.now)
+        self._p.append(state.p.astype(np.float32))
+        self._v.append(state.v.astype(np.float32))
         self._mode.append(
             np.array(
-                [self._codes[a.nav.mode] if a.nav is not None else 0 for a in sim.agents],
+                [self._codes[a.nav.mode] if a.nav is not None else 0 for a in agents],
                 dtype=np.int8,
             )
         )
@@ -108,9 +121,9 @@ class ReplayRecorder:
         (e.g. it stopped at full coverage, or ``t_max`` is not a multiple of
         the period), so the replay ends on the final team map.
         """
-        if not self._tick or self.sim.env.now > self._tick[-1]:
+        if not self._tick or self.env.now > self._tick[-1]:
             self.sample()
-        n = self.sim.n
+        n = self.state.n
         sizes = np.array([len(ix) for ix in self._index], dtype=np.int64)
         return {
             "t": np.array([seconds(k) for k in self._tick], dtype=np.float64),

@@ -31,6 +31,7 @@ from .agent import Agent, EventRecord, TargetRecord
 from .comm_metrics import TeamKnowledge
 from .metrics import COVERAGE_LEVELS, Recorder
 from .replay import ReplayRecorder
+from .state import TeamState
 
 
 @dataclass
@@ -76,40 +77,64 @@ class Simulation:
                 cfg.agents.start_clearance,
                 cfg.agents.start_separation,
             )
-        self.n = len(starts)
-        self.p = starts.copy()  # positions, updated in place by the physics
-        self.v = np.zeros_like(self.p)  # v_i(0) = 0 (Sec. 5)
-        self.ref = self.p.copy()  # the point each agent's u_gamma tracks (set by its controller)
-        self.tangential = np.zeros(len(self.p), dtype=bool)  # True: eq. (21) towards ref
-        self.sensors = Sensors(self.world, self.p, self.v, cfg.sensing.r_s)
+        self.state = TeamState(starts)
+        self.n = self.state.n
+        self.sensors = Sensors(self.world, self.state.p, self.state.v, cfg.sensing.r_s)
         self.gains = Gains.from_config(cfg.control)
         self.faults = Faults(cfg.faults, self.n)
-        self.failed = np.zeros(self.n, dtype=bool)  # agents stopped by an agent failure
         self.channel = Channel(
             self.env,
             cfg.radio,
-            self.p,
+            self.state.p,
             radio,
             log=cfg.metrics.log_messages,
             world=self.world,
             faults=self.faults,
         )
-        self.stop = self.env.event()
         self.steps = 0
         self.knowledge = TeamKnowledge(self.world.grid.shape)  # for redundant sensing
-        self.agents = [Agent(self, i) for i in range(self.n)]
-        self.recorder = Recorder(self)
+        self.agents = [
+            Agent(
+                self.env,
+                i,
+                cfg,
+                self.world,
+                self.sensors,
+                self.state,
+                self.channel,
+                self.knowledge,
+            )
+            for i in range(self.n)
+        ]
+        self.recorder = Recorder(
+            self.env, cfg, self.world, self.state, self.agents, self.sensors, self.channel
+        )
         period = cfg.metrics.replay_period
-        self.replay = ReplayRecorder(self, period) if period > 0 else None
+        self.replay = (
+            ReplayRecorder(self.env, self.world, self.state, self.agents, period)
+            if period > 0
+            else None
+        )
         self.env.process(self.physics())
-        self.faults.start(self)
+        self.faults.start(self.env, self.fail_agent)
+
+    @property
+    def p(self) -> np.ndarray:
+        """(n, 2) positions (m): ``state.p``."""
+        return self.state.p
+
+    @property
+    def v(self) -> np.ndarray:
+        """(n, 2) velocities (m/s): ``state.v``."""
+        return self.state.v
 
     def fail_agent(self, i: int) -> None:
         """Agent i fails now: its processes end and the physics holds it at rest."""
-        if self.failed[i]:
+        state = self.state
+        if state.failed[i]:
             return
-        self.failed[i] = True
-        self.v[i] = 0.0
+        state.failed[i] = True
+        state.v[i] = 0.0
         self.agents[i].stop()
 
     def control_input(self) -> np.ndarray:
@@ -118,17 +143,17 @@ class Simulation:
         Agent i's row uses only what agent i measures: neighbours within
         ``sensing.neighbour_range``, obstacle and wall points within r_s.
         """
-        cfg = self.cfg
+        cfg, state = self.cfg, self.state
         return control_input(
-            self.p,
-            self.v,
-            self.ref,
+            state.p,
+            state.v,
+            state.ref,
             self.sensors.dist2,
             self.sensors.contact,
             cfg.sensing.neighbour_range,
             cfg.sensing.r_s,
             self.gains,
-            self.tangential,
+            state.tangential,
             cfg.circumnavigation.c_n,
         )
 
@@ -136,13 +161,14 @@ class Simulation:
         """SimPy process: integrate eq. (6) for all agents every dt (semi-implicit Euler)."""
         dt = self.cfg.sim.dt
         period = ticks(dt)
+        state = self.state
         yield at_phase(self.env, PHYSICS)
         while True:
-            self.v += self.control_input() * dt
-            if self.failed.any():
-                self.v[self.failed] = 0.0  # a failed agent holds still (faults.py)
-            step = self.v * dt
-            self.p += step
+            state.v += self.control_input() * dt
+            if state.failed.any():
+                state.v[state.failed] = 0.0  # a failed agent holds still (comm/faults.py)
+            step = state.v * dt
+            state.p += step
             self.steps += 1
             self.sensors.refresh()
             self.recorder.after_step(step)
@@ -168,7 +194,7 @@ class Simulation:
         if self.progress:
             self.env.process(self._progress())
         t_max = PhasedTimeout(self.env, ticks(self.cfg.sim.t_max), END)
-        self.env.run(until=self.stop | t_max)
+        self.env.run(until=self.recorder.full | t_max)
         wall = time.perf_counter() - wall
         if self.progress:
             sys.stderr.write("\n")
@@ -204,7 +230,7 @@ class Simulation:
         summary |= self._identification(rec.team)
         summary |= rec.comm_summary()
         summary |= {
-            "agents_failed": int(self.failed.sum()),
+            "agents_failed": int(self.state.failed.sum()),
             "radios_failed": self.faults.radios_failed(self.env.now),
         }
         maps = {"team": rec.team, "truth": self.world.truth}
