@@ -150,7 +150,7 @@ class TargetingConfig:
 
 @dataclass(frozen=True)
 class RecalcConfig:
-    """When an agent abandons its target (Ganganath et al. 2016, see NOTES.md)."""
+    """When an agent abandons its target (Ganganath et al. 2016, docs/design.md)."""
 
     in_range: bool = _f(True, "recalculate when the target is within in_range_factor * r_s")
     in_range_factor: float = _f(1.0, "multiple of r_s for in_range", *_nonneg)

@@ -6,7 +6,7 @@ so a failing line fails the block) and every ```python block through a fresh
 placeholders are replaced. ``text``, ``toml`` and other blocks are not run.
 
 The block that records a replay with ``metrics.replay_period`` runs in its
-own test, which is skipped while that config key does not exist.
+own test; a renamed key fails it (it is never skipped).
 """
 
 from __future__ import annotations
@@ -17,8 +17,6 @@ import shlex
 import subprocess
 import sys
 from pathlib import Path
-
-import pytest
 
 from des_swarm.config import reference
 
@@ -112,8 +110,7 @@ def test_tutorial_commands_run(tmp_path):
 
 
 def test_tutorial_replay_block_runs(tmp_path):
-    if not _has_key(REPLAY_KEY):
-        pytest.skip(f"{REPLAY_KEY} is not a config key yet (ReplayRecorder not wired in)")
+    assert _has_key(REPLAY_KEY), f"the tutorial records a replay with {REPLAY_KEY}: not a key"
     blocks = [(k, c) for k, c in BLOCKS if REPLAY_KEY in c]
     assert blocks
     for kind, code in blocks:

@@ -168,7 +168,7 @@ def u_gamma_tangential(
 
 
 def tangential_velocity(v: np.ndarray, normal: np.ndarray, mu: np.ndarray) -> np.ndarray:
-    """``v_hat = mu (I - a a^T) v``: velocities projected on obstacle tangents (NOTES.md).
+    """``v_hat = mu (I - a a^T) v``: velocities projected on obstacle tangents (docs/design.md).
 
     Args:
         v: Velocity of the agent of each obstacle point, shape (m, 2).

@@ -1,7 +1,7 @@
 """Anti-flocking target selection, eqs. (14)-(16), and the recalculation criteria.
 
 The criteria are those of Ganganath, Cheng and Tse (2016) as summarised in
-NOTES.md. Each is a switch in ``[recalc]`` with its distance as a multiple of
+docs/design.md. Each is a switch in ``[recalc]`` with its distance as a multiple of
 r_s, so users can tune them. Extension point: a criterion is a branch of
 :func:`check`; add one there and a switch in :class:`~des_swarm.config.RecalcConfig`.
 """
@@ -161,7 +161,7 @@ def check(
     r_s: float,
     cfg: RecalcConfig,
 ) -> Decision:
-    """The recalculation criteria, checked after the sensing step (NOTES.md).
+    """The recalculation criteria, checked after the sensing step (docs/design.md).
 
     Args:
         p: The agent's position.

@@ -2,7 +2,7 @@
 
 Obstacles are circles and convex polygons. The world answers the one
 geometric question the agents' range sensors ask: the closest point of each
-obstacle (the "beta-agent" of Olfati-Saber 2006, see NOTES.md), vectorised
+obstacle (the "beta-agent" of Olfati-Saber 2006, docs/design.md), vectorised
 over obstacles and edges. The area's edges, known a priori (paper Sec. 3),
 are walls that repel agents like obstacles but are not mapped.
 """
@@ -99,7 +99,7 @@ class Contact:
     outward unit normal ``a`` at the point (from the point to the agent while
     the agent is outside); ``mu``
     scales the tangential velocity (``R / ||p - y||`` for circles, 1
-    otherwise, NOTES.md).
+    otherwise; docs/design.md).
     """
 
     point: np.ndarray  # (n, k, 2)
