@@ -97,6 +97,14 @@ def _parser() -> argparse.ArgumentParser:
     rp = sub.add_parser("report", help="(re)write the report of a sweep directory")
     rp.add_argument("dir", help="sweep output directory")
     sub.add_parser("keys", help="print every config key with its default and meaning")
+    st = sub.add_parser("study", help="run the communication study: pilot, power, runs, report")
+    st.add_argument("study", nargs="?", default="experiments/study.toml", help="study TOML file")
+    st.add_argument("--out", required=True, help="output directory (reuse it to resume)")
+    st.add_argument("--quick", action="store_true", help="the small version (minutes)")
+    st.add_argument("--workers", type=int, default=2, help="parallel runs (default 2)")
+    st.add_argument("--scheduler", help="address of a Dask scheduler")
+    st.add_argument("--dask-local", action="store_true", help="start a dask LocalCluster")
+    st.add_argument("--quiet", action="store_true", help="no progress bars")
     return ap
 
 
@@ -212,6 +220,23 @@ def cmd_animate(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_study(args: argparse.Namespace) -> int:
+    """``des-swarm study``."""
+    from .study import study
+
+    spec = study.load(args.study, quick=args.quick)
+    out = study.run(
+        spec,
+        args.out,
+        workers=args.workers,
+        scheduler=args.scheduler,
+        dask_local=args.dask_local,
+        progress=not args.quiet,
+    )
+    print(f"  study results in {out}/ (summary.md, levels.csv, comparisons.csv, power.csv)")
+    return 0
+
+
 def cmd_keys(args: argparse.Namespace) -> int:
     """``des-swarm keys``: the config reference as a Markdown table."""
     print("| key | default | meaning |")
@@ -232,6 +257,7 @@ def main(argv: list[str] | None = None) -> int:
         "plot": cmd_plot,
         "animate": cmd_animate,
         "keys": cmd_keys,
+        "study": cmd_study,
     }
     try:
         return commands[args.command](args)

@@ -1,0 +1,112 @@
+"""The study runner on a reduced budget: pilot, power analysis, runs, tables that agree."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pandas as pd
+import pytest
+from scipy import stats
+
+from des_swarm.config import ConfigError
+from des_swarm.study import study, study_report
+
+
+def _write_study(
+    tmp_path, repo_root, power="pilot = 2\nmin_replications = 2\nmax_replications = 3"
+):
+    scenes = (repo_root / "experiments" / "study").as_posix()
+    (tmp_path / "radio.toml").write_text(
+        "replications = 10\n[factors]\n"
+        'radio = [{ label = "ideal" }, { label = "none", range = 0.0 }]\n'
+    )
+    (tmp_path / "range.toml").write_text('[factors]\n"radio.range" = [40.0, 10.0]\n')
+    (tmp_path / "study.toml").write_text(
+        f"""
+name = "tiny"
+teams_scenario = "{scenes}/team_{{n}}.toml"
+metrics = ["time_to_coverage_50", "time_to_coverage_100"]
+coverage_times = [2.0]
+[set]
+"sim.t_max" = 4.0
+[power]
+{power}
+budget_minutes = 1
+[quick]
+parts = ["radio"]
+[[parts]]
+name = "radio"
+experiment = "radio.toml"
+teams = [3]
+[[parts]]
+name = "range"
+experiment = "range.toml"
+teams = [3]
+"""
+    )
+    return tmp_path / "study.toml"
+
+
+def test_quick_study_outputs_are_complete_and_consistent(tmp_path, repo_root):
+    spec = study.load(_write_study(tmp_path, repo_root))
+    out = study.run(spec, tmp_path / "out", workers=1, progress=False)
+    plan = pd.read_csv(out / "power.csv")
+    levels = pd.read_csv(out / "levels.csv")
+    comp = pd.read_csv(out / "comparisons.csv")
+    assert (out / "summary.md").read_text().startswith("# Study: tiny")
+    for part in ("radio", "range"):
+        runs = pd.read_csv(out / part / "n3" / "runs.csv")
+        reps = int(plan.loc[plan["part"] == part, "replications"].iloc[0])
+        assert 2 <= reps <= 3
+        assert set(runs["replication"]) == set(range(reps))  # the pilot's runs were reused
+        assert (runs["status"] == "ok").all()
+        sub = levels[(levels["part"] == part) & (levels["metric"] == "time_to_coverage_50")]
+        for _, row in sub.iterrows():
+            mine = runs[runs["level"] == row["level"]]
+            assert row["runs"] == len(mine)
+            t = mine["time_to_coverage_50"].fillna(mine["t_max"])
+            assert row["restricted_mean"] == pytest.approx(t.mean())
+            assert row["reached"] == pytest.approx(mine["time_to_coverage_50"].notna().mean())
+    # Every run is censored at 100 % within 4 s: no CI, a KM median beyond t_max.
+    full = levels[levels["metric"] == "time_to_coverage_100"]
+    assert full["all_censored"].all() and full["ci_low"].isna().all()
+    assert np.isinf(full["km_median"]).all()
+    assert set(comp["reference"]) == {"radio=ideal", "radio.range=40"}
+    cov = levels[levels["metric"] == "coverage_at_2"]
+    assert ((cov["ci_low"].dropna() >= 0) & (cov["ci_high"].dropna() <= 100)).all()
+
+
+def test_quick_selects_parts(tmp_path, repo_root):
+    spec = study.load(_write_study(tmp_path, repo_root), quick=True)
+    assert [p.name for p in spec.parts] == ["radio"]
+
+
+def test_bad_power_setting_is_refused_naming_it(tmp_path, repo_root):
+    path = _write_study(tmp_path, repo_root, power="pilot = 1")
+    with pytest.raises(ConfigError, match=r"power\.pilot = 1"):
+        study.load(path)
+
+
+def test_sample_size_formula():
+    pw = study.Power(effect=0.05, alpha=0.05, power=0.8)
+    z = stats.norm.ppf(0.975) + stats.norm.ppf(0.8)
+    assert pw.n_needed(10.0, 2.0, paired=True) == pytest.approx((z * 5) ** 2)
+    assert pw.n_needed(10.0, 2.0, paired=False) == pytest.approx(2 * (z * 5) ** 2)
+    n = pw.n_needed(10.0, 2.0, paired=True)
+    assert pw.mde(10.0, math.ceil(n), paired=True) <= 2.0 < pw.mde(10.0, math.floor(n), True)
+
+
+def test_holm_matches_its_definition():
+    p = np.array([0.01, 0.04, 0.03, np.nan, 0.5])
+    adj = study_report.holm(p)
+    # sorted 0.01, 0.03, 0.04, 0.5 with m = 4: 0.04, 0.09, max(0.09, 0.08), 0.5
+    np.testing.assert_allclose(adj[[0, 2, 1, 4]], [0.04, 0.09, 0.09, 0.5])
+    assert np.isnan(adj[3])
+
+
+def test_km_median_with_censoring():
+    t = np.array([1.0, 2.0, 3.0, 4.0, 10.0, 10.0])
+    reached = np.array([True, True, True, True, False, False])
+    assert study_report.km_median(t, reached) == 3.0  # S drops to 0.5 at t = 3
+    assert study_report.km_median(t[4:], reached[4:]) == math.inf
