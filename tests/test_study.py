@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import math
+import subprocess
+import sys
 
 import numpy as np
 import pandas as pd
@@ -21,7 +23,9 @@ def _write_study(
         "replications = 10\n[factors]\n"
         'radio = [{ label = "ideal" }, { label = "none", range = 0.0 }]\n'
     )
-    (tmp_path / "range.toml").write_text('[factors]\n"radio.range" = [40.0, 10.0]\n')
+    (tmp_path / "range.toml").write_text(
+        '[factors]\n"radio.range" = [40.0, 10.0]\n"radio.loss" = [0.0, 0.5]\n'
+    )
     (tmp_path / "study.toml").write_text(
         f"""
 name = "tiny"
@@ -34,13 +38,14 @@ coverage_times = [2.0]
 {power}
 budget_minutes = 1
 [quick]
-parts = ["radio"]
+parts = ["profiles"]
 [[parts]]
-name = "radio"
+name = "profiles"
 experiment = "radio.toml"
 teams = [3]
+compare_to = [{{ radio = "none" }}]
 [[parts]]
-name = "range"
+name = "range_loss"
 experiment = "range.toml"
 teams = [3]
 """
@@ -55,7 +60,7 @@ def test_quick_study_outputs_are_complete_and_consistent(tmp_path, repo_root):
     levels = pd.read_csv(out / "levels.csv")
     comp = pd.read_csv(out / "comparisons.csv")
     assert (out / "summary.md").read_text().startswith("# Study: tiny")
-    for part in ("radio", "range"):
+    for part in ("profiles", "range_loss"):
         runs = pd.read_csv(out / part / "n3" / "runs.csv")
         reps = int(plan.loc[plan["part"] == part, "replications"].iloc[0])
         assert 2 <= reps <= 3
@@ -72,14 +77,25 @@ def test_quick_study_outputs_are_complete_and_consistent(tmp_path, repo_root):
     full = levels[levels["metric"] == "time_to_coverage_100"]
     assert full["all_censored"].all() and full["ci_low"].isna().all()
     assert np.isinf(full["km_median"]).all()
-    assert set(comp["reference"]) == {"radio=ideal", "radio.range=40"}
+    assert set(comp["reference"]) == {"radio=ideal", "radio=none", "radio.range=40, radio.loss=0"}
+    vs_none = comp[comp["against"] == "radio=none"]
+    assert set(vs_none["level"]) == {"radio=ideal"} and vs_none["p_holm"].notna().any()
     cov = levels[levels["metric"] == "coverage_at_2"]
     assert ((cov["ci_low"].dropna() >= 0) & (cov["ci_high"].dropna() <= 100)).all()
+    assert (out / "heatmap_time_to_coverage_99.png").is_file()
+    assert (out / "coverage_profiles.png").is_file()
+    page = tmp_path / "docs" / "results.md"
+    script = repo_root / "analysis" / "study_results.py"
+    cmd = [sys.executable, script, out, "--out", page, "--metric", "time_to_coverage_50"]
+    subprocess.run(cmd, check=True)
+    text = page.read_text()
+    assert "Q2. Where cooperation stops paying" in text and "**3 agents**" in text
+    assert (tmp_path / "docs" / "results" / "coverage_profiles.png").is_file()
 
 
 def test_quick_selects_parts(tmp_path, repo_root):
     spec = study.load(_write_study(tmp_path, repo_root), quick=True)
-    assert [p.name for p in spec.parts] == ["radio"]
+    assert [p.name for p in spec.parts] == ["profiles"]
 
 
 def test_bad_power_setting_is_refused_naming_it(tmp_path, repo_root):
@@ -110,3 +126,10 @@ def test_km_median_with_censoring():
     reached = np.array([True, True, True, True, False, False])
     assert study_report.km_median(t, reached) == 3.0  # S drops to 0.5 at t = 3
     assert study_report.km_median(t[4:], reached[4:]) == math.inf
+
+
+def test_compare_to_must_name_a_level(tmp_path, repo_root):
+    path = _write_study(tmp_path, repo_root)
+    path.write_text(path.read_text().replace('radio = "none"', 'radio = "nothing"'))
+    with pytest.raises(ConfigError, match="compare_to: radio = 'nothing' is not a level"):
+        study.load(path)

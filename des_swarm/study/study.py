@@ -56,7 +56,9 @@ study) and the tables and figures of :mod:`des_swarm.study.study_report`.
 
 from __future__ import annotations
 
+import json
 import math
+import time
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
@@ -92,7 +94,7 @@ POWER_KEYS = (
     "max_replications",
     "budget_minutes",
 )
-PART_KEYS = ("name", "experiment", "teams", "question")
+PART_KEYS = ("name", "experiment", "teams", "question", "compare_to")
 
 
 @dataclass(frozen=True)
@@ -132,6 +134,7 @@ class Part:
     root: Path  # where the experiment file lives
     teams: tuple[int, ...]
     question: str = ""
+    compare_to: tuple[dict[str, Any], ...] = ()  # references besides the base level
 
 
 @dataclass(frozen=True)
@@ -207,6 +210,11 @@ def from_dict(
             key in ("teams", "power", "parts", "set"),
             f"unknown key 'quick.{key}'; allowed: teams, power, parts, set",
         )
+    qparts = q.get("parts", [])
+    _check(
+        isinstance(qparts, list) and all(isinstance(x, str) for x in qparts),
+        f"quick.parts = {qparts!r}: allowed: a list of part names",
+    )
     fixed = data.get("set", {})
     _check(isinstance(fixed, dict), f"set = {fixed!r}: allowed: a table of dotted config keys")
     if quick:
@@ -262,7 +270,25 @@ def from_dict(
             teams = []
         path = root / str(p.get("experiment", ""))
         exp_data = cfgmod.read_toml(path, f"{where}.experiment")
-        parts.append(Part(pname, exp_data, path.parent, tuple(teams), str(p.get("question", ""))))
+        refs = p.get("compare_to", [])
+        _check(
+            isinstance(refs, list) and all(isinstance(r, dict) and r for r in refs),
+            f"{where}.compare_to = {refs!r}: allowed: a list of tables {{factor = level}}",
+        )
+        factors = exp_data.get("factors", {})
+        for ref in refs:
+            for f, v in ref.items():
+                labels = [
+                    lv.get("label") if isinstance(lv, dict) else lv for lv in factors.get(f, [])
+                ]
+                _check(
+                    v in labels,
+                    f"{where}.compare_to: {f} = {v!r} is not a level; allowed: {labels}",
+                )
+        part = Part(
+            pname, exp_data, path.parent, tuple(teams), str(p.get("question", "")), tuple(refs)
+        )
+        parts.append(part)
     resolved = dict(data)
     resolved["power"] = power
     resolved["parts"] = [
@@ -306,6 +332,7 @@ def run(
     """Pilot, power analysis, final runs and report; resumable. Returns ``out``."""
     from . import study_report
 
+    start = time.perf_counter()
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     atomic_write(out / "study.toml", lambda f: f.write(study.to_toml()))
@@ -324,6 +351,12 @@ def run(
         for n in part.teams:
             exp = study.experiment(part, n, int(chosen[part.name, n]))
             sweep(exp, out / part.name / f"n{n}", progress=progress, report=True, **kw)
+    timing = {
+        "wall_s": time.perf_counter() - start,
+        "workers": workers if scheduler is None else None,
+        "quick": bool(study.data.get("quick")),
+    }
+    atomic_write(out / "timing.json", lambda f: json.dump(timing, f, indent=2))
     study_report.write(study, out)
     return out
 

@@ -33,6 +33,7 @@ from matplotlib.figure import Figure
 from scipy import stats
 
 from ..results.output import atomic_write
+from .experiment import _label as expmod_label
 
 if TYPE_CHECKING:
     from .study import Study
@@ -228,17 +229,15 @@ def holm(p: np.ndarray) -> np.ndarray:
     return adj
 
 
-def comparison_table(
-    study: Study, out: Path, reference: dict[str, dict[str, Any]] | None = None
-) -> pd.DataFrame:
-    """Every level against its part's reference level, per team and metric, Holm-adjusted.
+def comparison_table(study: Study, out: Path) -> pd.DataFrame:
+    """Every level against each reference of its part, per team and metric, Holm-adjusted.
 
-    ``reference`` maps a part name to ``{factor: value}`` naming its reference
-    (default: the part's base level); the other factors are held fixed, so a
-    grid part compares within each combination of them.
+    The references of a part are its base level and each table of its
+    ``compare_to`` (``{factor: level}``); factors a reference does not name
+    are held fixed, so ``{recalc = "all"}`` in a grid with a radio factor
+    compares each criterion with the default under the same radio. A family
+    (part, team, metric, reference) is Holm-adjusted together.
     """
-    from .study import base_level
-
     pw = study.power
     rows = []
     metrics = [*study.metrics, *(f"coverage_at_{t:g}" for t in study.coverage_times)]
@@ -247,46 +246,45 @@ def comparison_table(
             exp = study.experiment(part, n, pw.pilot)
             runs = _runs(out, part.name, n)
             ts = _timeseries(out, part.name, n)
-            ref = (reference or {}).get(part.name)
-            factors = list(exp.factors)
-            for metric in metrics:
-                family = []
-                for level, group in runs.groupby("level", sort=False):
-                    if ref is None:
-                        ref_rows = runs[runs["level"] == base_level(exp)]
-                        if level == base_level(exp):
-                            continue
-                    else:
-                        match = np.ones(len(runs), bool)
-                        for f in factors:
-                            want = ref[f] if f in ref else group[f].iloc[0]
-                            match &= (runs[f].astype(str) == str(want)).to_numpy()
-                        ref_rows = runs[match]
+            base = dict(exp.base)
+            for ref_name, ref in [("base", base), *((_ref_name(r), r) for r in part.compare_to)]:
+                for metric in metrics:
+                    family = []
+                    for level, group in runs.groupby("level", sort=False):
+                        want = {f: ref[f] if f in ref else group[f].iloc[0] for f in exp.factors}
+                        label = ", ".join(f"{f}={expmod_label(v)}" for f, v in want.items())
+                        ref_rows = runs[runs["level"] == label]
                         if ref_rows.empty or ref_rows["level"].iloc[0] == level:
                             continue
-                    c = compare(_values(group, metric, ts), _values(ref_rows, metric, ts), metric)
-                    ref_mean = float(_values(ref_rows, metric, ts)["value"].mean())
-                    mde = pw.mde(c["sd"], c["n"], c["design"] == "paired")
-                    family.append(
-                        {
-                            "part": part.name,
-                            "team": n,
-                            "metric": metric,
-                            "level": level,
-                            "reference": ref_rows["level"].iloc[0],
-                            "ref_mean": ref_mean,
-                            **c,
-                            "mde": mde,
-                            "mde_share": mde / abs(ref_mean) if ref_mean else math.nan,
-                        }
-                    )
-                if family:
-                    adj = holm(np.array([r["p"] for r in family]))
-                    for r, a in zip(family, adj, strict=True):
-                        r["p_holm"] = a
-                        r["significant"] = bool(a < pw.alpha)
-                    rows.extend(family)
+                        ref_values = _values(ref_rows, metric, ts)
+                        c = compare(_values(group, metric, ts), ref_values, metric)
+                        ref_mean = float(ref_values["value"].mean())
+                        mde = pw.mde(c["sd"], c["n"], c["design"] == "paired")
+                        family.append(
+                            {
+                                "part": part.name,
+                                "team": n,
+                                "metric": metric,
+                                "against": ref_name,
+                                "level": level,
+                                "reference": ref_rows["level"].iloc[0],
+                                "ref_mean": ref_mean,
+                                **c,
+                                "mde": mde,
+                                "mde_share": mde / abs(ref_mean) if ref_mean else math.nan,
+                            }
+                        )
+                    if family:
+                        adj = holm(np.array([r["p"] for r in family]))
+                        for r, a in zip(family, adj, strict=True):
+                            r["p_holm"] = a
+                            r["significant"] = bool(a < pw.alpha)
+                        rows.extend(family)
     return pd.DataFrame(rows)
+
+
+def _ref_name(ref: dict[str, Any]) -> str:
+    return ", ".join(f"{k}={v}" for k, v in ref.items())
 
 
 def _save(fig: Figure, path: Path) -> None:
@@ -378,6 +376,12 @@ def write(study: Study, out: str | Path) -> list[Path]:
     written = [out / "levels.csv", out / "comparisons.csv"]
     atomic_write(written[0], lambda f: levels.to_csv(f, index=False))
     atomic_write(written[1], lambda f: comp.to_csv(f, index=False))
+    names = {p.name for p in study.parts}
+    if "range_loss" in names:
+        written.append(
+            heatmap(study, out, "range_loss", "time_to_coverage_99", "radio.loss", "radio.range")
+        )
+    written += [coverage_curves(study, out, p) for p in ("profiles", "claims") if p in names]
     lines = [f"# Study: {study.name}", ""]
     power = out / "power.csv"
     if power.is_file():
