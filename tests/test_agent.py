@@ -118,5 +118,7 @@ def test_map_exchange_sends_a_heard_peer_what_it_lacks_and_not_what_it_sent():
     rows, region = decode_map(maps[0][0])
     sent = np.zeros_like(agent.map.m)
     sent[rows] = region
-    assert (sent != 0).sum() > 1000  # the whole sensed disc, not a sliver
+    grid = agent.world.grid
+    d = np.hypot(grid.xc[None, :] - 0.0, grid.yc[:, None] + 40.0)
+    assert (sent[d < agent.cfg.sensing.r_s - grid.cell] != 0).all()  # the whole first disc
     assert (sent[sent != 0] == agent.map.m[sent != 0]).all()
