@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import numbers
 import tomllib
 import types
 import typing
@@ -22,6 +23,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import tomli_w
 
 
@@ -503,9 +505,10 @@ def _coerce(tp: Any, value: Any, key: str) -> Any:
             raise ConfigError(f"{key} = {value!r} has the wrong type; allowed: true or false")
         return value
     if tp is int:
-        if isinstance(value, bool) or not isinstance(value, int):
+        # numpy integers (np.int64(5), a DataFrame cell) are integers too
+        if isinstance(value, bool | np.bool_) or not isinstance(value, numbers.Integral):
             raise ConfigError(f"{key} = {value!r} has the wrong type; allowed: an integer")
-        return value
+        return int(value)
     if tp is float:
         if isinstance(value, str) and value.lower() in ("inf", "infinity"):
             return math.inf
@@ -608,6 +611,31 @@ def _is_convex(vertices: tuple[tuple[float, float], ...]) -> bool:
         signs.add(cross > 0)
         total += math.atan2(cross, (bx - ax) * (cx - bx) + (by - ay) * (cy - by))
     return len(signs) == 1 and abs(abs(total) - 2 * math.pi) < 1e-6
+
+
+def as_seed(seed: Any, key: str = "seed") -> int:
+    """A seed as the integer the config records.
+
+    Any integral number (``5``, ``np.int64(5)``) is itself; a
+    ``numpy.random.SeedSequence`` without a spawn key is its entropy
+    (``SeedSequence(5)`` is seed 5), and a spawned one
+    (``SeedSequence(5).spawn(3)[1]``) is reduced to a 63-bit integer drawn
+    from it, which ``sim.seed`` records, so ``config.toml`` reruns the run.
+    """
+    if isinstance(seed, np.random.SeedSequence):
+        entropy = seed.entropy
+        if not seed.spawn_key and isinstance(entropy, numbers.Integral) and entropy >= 0:
+            return int(entropy)
+        words = seed.generate_state(2, np.uint32).astype(np.uint64)
+        return int((words[0] << np.uint64(31)) ^ words[1]) & (2**63 - 1)
+    if isinstance(seed, bool | np.bool_) or not isinstance(seed, numbers.Integral):
+        raise ConfigError(
+            f"{key} = {seed!r} has the wrong type; allowed: an integer >= 0 (any integral "
+            "numpy type) or a numpy.random.SeedSequence"
+        )
+    if seed < 0:
+        raise ConfigError(f"{key} = {seed!r} is out of range; allowed: an integer >= 0")
+    return int(seed)
 
 
 def parse_value(text: str) -> Any:

@@ -12,6 +12,7 @@ step. It emits plain records (dicts); pandas lives at the edge
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -72,7 +73,16 @@ class Recorder:
         self.full_at: float | None = None
         self.snapshots: dict[float, np.ndarray] = {}  # time -> team map, for snapshots.png
         self._snap_ticks = sorted(ticks(t) for t in cfg.metrics.snapshots)
+        self._reporters: dict[str, Callable[[], Any]] = {}
         env.process(self.sample())
+
+    def add_reporter(self, name: str, fn: Callable[[], Any]) -> None:
+        """Sample ``fn()`` into column ``name`` of every time-series row (a custom quantity)."""
+        if not isinstance(name, str) or not name:
+            raise ValueError(f"reporter name {name!r} is not allowed; allowed: a non-empty string")
+        if not callable(fn):
+            raise ValueError(f"reporter {name!r} = {fn!r} is not callable; allowed: fn(sim)")
+        self._reporters[name] = fn
 
     def coverage(self) -> tuple[float, float]:
         """(coverage, accessible coverage) of the team's joined map."""
@@ -106,6 +116,10 @@ class Recorder:
             row |= comm_metrics.sample(
                 ch.links(), ch.heard, t, self.team, [a.map.m for a in agents]
             )
+            for name, fn in self._reporters.items():
+                if name in row:
+                    raise ValueError(f"reporter {name!r} clashes with a time-series column")
+                row[name] = fn()
             self.rows.append(row)
             while self._snap_ticks and self._snap_ticks[0] <= env.now:
                 self.snapshots[seconds(self._snap_ticks.pop(0))] = self.team.copy()

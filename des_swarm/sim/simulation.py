@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import sys
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -23,7 +24,7 @@ import simpy
 from ..clock import END, PHYSICS, PhasedTimeout, at_phase, seconds, ticks, until_next
 from ..comm.faults import Faults
 from ..comm.radio import Channel, MessageRecord
-from ..config import Config
+from ..config import Config, as_seed
 from ..model.control import Gains, control_input
 from ..model.sensing import Sensors
 from ..model.world import World
@@ -53,15 +54,37 @@ class Result:
 class Simulation:
     """The paper's exploration system as a discrete-event simulation.
 
+    Stepping, for notebooks (times in seconds)::
+
+        sim = Simulation(cfg, seed=3, reporters={"spread": lambda s: s.p.std(axis=0).sum()})
+        sim.run_until(10.0)          # every event up to and including t = 10 s
+        sim.time, sim.agents[0].map.m, sim.p
+        sim.run_until(20.0)
+        result = sim.run()           # on to the end: the same result as an uninterrupted run
+
     Args:
         cfg: The scenario.
-        seed: Overrides ``cfg.sim.seed`` (the resolved config records the seed used).
+        seed: Overrides ``cfg.sim.seed``: any integral number, or a
+            ``numpy.random.SeedSequence`` (:func:`des_swarm.config.as_seed`);
+            the resolved config records the seed used.
         progress: Print simulated time and coverage to stderr while running.
+        reporters: Custom per-step quantities: name -> ``fn(sim)``, called at
+            every time-series sample (``metrics.period``, RECORD phase); the
+            value goes into that row's column ``name`` (a scalar, so the time
+            series stays a table). A reporter reads; it must not change the run.
     """
 
-    def __init__(self, cfg: Config, seed: int | None = None, progress: bool = False):
-        if seed is not None and seed != cfg.sim.seed:
-            cfg = cfg.replace({"sim.seed": seed})
+    def __init__(
+        self,
+        cfg: Config,
+        seed: Any = None,
+        progress: bool = False,
+        reporters: dict[str, Callable[[Simulation], Any]] | None = None,
+    ):
+        if seed is not None:
+            seed = as_seed(seed)
+            if seed != cfg.sim.seed:
+                cfg = cfg.replace({"sim.seed": seed})
         self.cfg = cfg
         self.progress = progress
         self.env = simpy.Environment()
@@ -117,6 +140,50 @@ class Simulation:
         )
         self.env.process(self.physics())
         self.faults.start(self.env, self.fail_agent)
+        for name, fn in (reporters or {}).items():
+            if not callable(fn):
+                raise ValueError(f"reporter {name!r} = {fn!r} is not callable; allowed: fn(sim)")
+            self.recorder.add_reporter(name, lambda fn=fn: fn(self))
+        self._t_max = PhasedTimeout(self.env, ticks(cfg.sim.t_max), END)
+        self._wall = 0.0
+        self._progress_started = False
+
+    @property
+    def time(self) -> float:
+        """Simulated time now (s)."""
+        return seconds(self.env.now)
+
+    @property
+    def done(self) -> bool:
+        """Whether the run has ended (full identification with ``sim.stop_at_full``, or t_max)."""
+        return self._t_max.processed or self.recorder.full.processed
+
+    def run_until(self, t: float) -> Simulation:
+        """Advance to ``t`` seconds: every event up to and including the RECORD phase at t.
+
+        Stops there as a run ending at t_max does (:mod:`des_swarm.clock`), and
+        earlier if the run ends first. Between calls the agents (``agents``,
+        each with its map ``agents[i].map.m``), ``state`` (``p``, ``v``,
+        targets) and ``recorder.rows`` can be read; the run then goes on as if
+        it had never stopped.
+
+        Raises:
+            ValueError: ``t`` is before the current time.
+        """
+        target = ticks(t)
+        if target < self.env.now:
+            raise ValueError(f"t ({t} s) must not be before the current time ({self.time} s)")
+        if self.done:
+            return self
+        if self.progress and not self._progress_started:
+            self._progress_started = True
+            self.env.process(self._progress())
+        wall = time.perf_counter()
+        stop = PhasedTimeout(self.env, target - self.env.now, END)
+        # A fresh condition each time: a condition that fired removes its operands' checks.
+        self.env.run(until=simpy.AnyOf(self.env, [self.recorder.full, self._t_max, stop]))
+        self._wall += time.perf_counter() - wall
+        return self
 
     @property
     def p(self) -> np.ndarray:
@@ -189,16 +256,24 @@ class Simulation:
                 sys.stderr.flush()
 
     def run(self) -> Result:
-        """Run until full identification (``sim.stop_at_full``) or ``sim.t_max``."""
-        wall = time.perf_counter()
-        if self.progress:
-            self.env.process(self._progress())
-        t_max = PhasedTimeout(self.env, ticks(self.cfg.sim.t_max), END)
-        self.env.run(until=self.recorder.full | t_max)
-        wall = time.perf_counter() - wall
+        """Run (on) until full identification (``sim.stop_at_full``) or ``sim.t_max``."""
+        self.run_until(self.cfg.sim.t_max)
         if self.progress:
             sys.stderr.write("\n")
-        return self._result(wall)
+        return self.result()
+
+    def result(self) -> Result:
+        """The run's result, once it has ended (:meth:`run`, or :meth:`run_until` to t_max).
+
+        Raises:
+            ValueError: The run has not ended yet.
+        """
+        if not self.done:
+            raise ValueError(
+                f"the run is at t = {self.time:g} s and has not ended; allowed: after "
+                f"run() or run_until({self.cfg.sim.t_max:g})"
+            )
+        return self._result(self._wall)
 
     def _result(self, wall: float) -> Result:
         rec = self.recorder
@@ -283,6 +358,6 @@ def _finite(x: float) -> float | None:
     return None if not np.isfinite(x) else float(x)
 
 
-def run(cfg: Config, seed: int | None = None, progress: bool = False) -> Result:
+def run(cfg: Config, seed: Any = None, progress: bool = False) -> Result:
     """Simulate one scenario with one seed: the pure function sweeps map over."""
     return Simulation(cfg, seed, progress).run()
