@@ -63,7 +63,7 @@ def _git(cwd: Path, *args: str) -> str | None:
 
 
 def provenance() -> dict[str, Any]:
-    """``des_swarm_version``, ``model_version``, ``git_commit`` and ``git_dirty`` (None if unknown)."""
+    """``des_swarm_version``, ``model_version``, ``git_commit``, ``git_dirty`` (None: unknown)."""
     commit, dirty = git_state()
     return {
         "des_swarm_version": version(),

@@ -73,7 +73,9 @@ def test_reporter_must_be_callable():
         Simulation(ds.load(), reporters={"x": 3})
 
 
-@pytest.mark.parametrize("seed", [np.int64(5), np.uint8(5), np.int32(5), 5, np.random.SeedSequence(5)])
+@pytest.mark.parametrize(
+    "seed", [np.int64(5), np.uint8(5), np.int32(5), 5, np.random.SeedSequence(5)]
+)
 def test_seeds_of_any_integral_type(seed):
     cfg = ds.load(None, {"sim.t_max": 1.0})
     r = ds.run(cfg, seed=seed)
