@@ -13,7 +13,7 @@ import pytest
 from PIL import Image, ImageChops
 
 import des_swarm as ds
-from des_swarm.sim import replay as replay_mod
+from des_swarm.results import replay as replay_mod
 from des_swarm.sim.replay import MODES, ReplayRecorder
 from des_swarm.viz.animate import animate, frame_times
 from des_swarm.viz.plotting import FIGURES, load_run, plot_run

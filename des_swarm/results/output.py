@@ -7,7 +7,6 @@ and ``summary.json`` is written last: its presence marks a finished run.
 
 from __future__ import annotations
 
-import dataclasses
 import io
 import json
 import os
@@ -19,8 +18,16 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from ..comm.radio import MessageRecord
+from ..provenance import describe, provenance
 from ..sim.simulation import Result
+from .records import (
+    EVENT_COLUMNS,
+    MESSAGE_COLUMNS,
+    TARGET_COLUMNS,
+    TRACK_COLUMNS,
+    nullable,
+    records_frame,
+)
 
 
 def _umask() -> int:
@@ -52,31 +59,23 @@ def atomic_write(path: Path, write: Callable[[io.IOBase], None], binary: bool = 
 
 
 def timeseries_frame(result: Result) -> pd.DataFrame:
-    """Coverage and the other metrics over time, one row per sample."""
-    return pd.DataFrame.from_records(result.timeseries)
+    """Coverage and the other metrics over time, one row per sample (nullable dtypes)."""
+    return nullable(pd.DataFrame.from_records(result.timeseries))
 
 
 def messages_frame(result: Result) -> pd.DataFrame:
     """One row per (message, receiver): delivered or dropped, with reason, size and latency."""
-    fields = [f.name for f in dataclasses.fields(MessageRecord)]
-    return pd.DataFrame.from_records(
-        [dataclasses.astuple(r) for r in result.messages], columns=fields
-    )
+    return records_frame(result.messages, MESSAGE_COLUMNS)
 
 
 def targets_frame(result: Result) -> pd.DataFrame:
     """One row per target choice: time, agent, the criterion that fired, the new target."""
-    return pd.DataFrame.from_records(
-        [dataclasses.astuple(r) for r in result.targets], columns=["t", "agent", "reason", "x", "y"]
-    )
+    return records_frame(result.targets, TARGET_COLUMNS)
 
 
 def events_frame(result: Result) -> pd.DataFrame:
     """Circumnavigation starts and ends, recognitions, received shapes: t, agent, kind, obstacle."""
-    return pd.DataFrame.from_records(
-        [dataclasses.astuple(e) for e in result.events],
-        columns=["t", "agent", "kind", "obstacle", "detail"],
-    )
+    return records_frame(result.events, EVENT_COLUMNS)
 
 
 def tracks_frame(result: Result) -> pd.DataFrame:
@@ -89,13 +88,14 @@ def tracks_frame(result: Result) -> pd.DataFrame:
             "agent": np.tile(np.arange(n), len(t)),
             "x": p[..., 0].ravel(),
             "y": p[..., 1].ravel(),
-        }
+        },
+        columns=list(TRACK_COLUMNS),
     )
 
 
 def summary_frame(result: Result) -> pd.DataFrame:
-    """The summary as a one-row DataFrame."""
-    return pd.DataFrame([result.summary])
+    """The summary as a one-row DataFrame (nullable dtypes: a time never reached is <NA>)."""
+    return nullable(pd.DataFrame([result.summary]))
 
 
 def _csv(frame: pd.DataFrame) -> Callable[[io.IOBase], None]:
@@ -115,7 +115,8 @@ def write_run(
             layer, so they are passed in (``des_swarm.write_run`` passes them).
     """
     out = Path(out)
-    cfg_text = result.config.to_toml()
+    made_by = provenance()
+    cfg_text = f"# made by {describe(made_by)}\n" + result.config.to_toml()
     atomic_write(out / "config.toml", lambda f: f.write(cfg_text))
     atomic_write(out / "timeseries.csv", _csv(timeseries_frame(result)))
     atomic_write(out / "messages.csv", _csv(messages_frame(result)))
@@ -129,7 +130,7 @@ def write_run(
         )
     if figures is not None:
         figures(result, out)
-    summary = _jsonable(result.summary)
+    summary = _jsonable(result.summary) | {"provenance": made_by}
     atomic_write(out / "summary.json", lambda f: json.dump(summary, f, indent=2))
     return out
 

@@ -1,5 +1,8 @@
 """What a replay of a run needs, sampled while it runs: ``replay.npz`` for ``des-swarm animate``.
 
+This is the recorder; reading a ``replay.npz`` back (decoding the team map's
+changes) is :mod:`des_swarm.results.replay`.
+
 A :class:`ReplayRecorder` samples the run every ``period`` seconds in the
 RECORD phase, first in each instant (:mod:`des_swarm.clock`), so a sample at
 t sees the state at t, as :class:`des_swarm.sim.metrics.Recorder` does. Per
@@ -30,7 +33,6 @@ The arrays of ``replay.npz`` (F samples, n agents, C changed cells in all):
 
 from __future__ import annotations
 
-from collections.abc import Iterator
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -143,40 +145,3 @@ class ReplayRecorder:
         path = Path(path)
         np.savez_compressed(path, **self.arrays())
         return path
-
-
-def load(path: str | Path) -> dict[str, np.ndarray]:
-    """Read a ``replay.npz``.
-
-    Raises:
-        ValueError: The file lacks one of the arrays of the module docstring.
-    """
-    with np.load(path) as z:
-        data = {k: z[k] for k in z.files}
-    missing = [k for k in KEYS if k not in data]
-    if missing:
-        raise ValueError(f"{path} is not a replay: it lacks {', '.join(missing)}")
-    return data
-
-
-def maps(replay: dict[str, np.ndarray]) -> Iterator[np.ndarray]:
-    """The team map after each sample, in order (one array, updated in place: copy to keep)."""
-    m = np.zeros(int(np.prod(replay["shape"])), dtype=np.int8)
-    off, index, value = replay["offsets"], replay["index"], replay["value"]
-    shaped = m.reshape(tuple(int(s) for s in replay["shape"]))
-    for k in range(len(off) - 1):
-        m[index[off[k] : off[k + 1]]] = value[off[k] : off[k + 1]]
-        yield shaped
-
-
-def team_map(replay: dict[str, np.ndarray], upto: int | None = None) -> np.ndarray:
-    """The team map after sample ``upto`` (default: the last one), rebuilt from the changes."""
-    upto = len(replay["t"]) - 1 if upto is None else upto
-    m = np.zeros(int(np.prod(replay["shape"])), dtype=np.int8)
-    stop = int(replay["offsets"][upto + 1])
-    index, value = replay["index"][:stop], replay["value"][:stop]
-    # A cell may change more than once: keep its last change (numpy does not promise
-    # which of repeated indices wins an assignment).
-    cells, first_from_end = np.unique(index[::-1], return_index=True)
-    m[cells] = value[stop - 1 - first_from_end]
-    return m.reshape(tuple(int(s) for s in replay["shape"]))

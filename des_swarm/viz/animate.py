@@ -12,8 +12,9 @@ label, a star where an obstacle was recognised, and a clock.
 
 Two sources, in this order:
 
-* ``replay.npz`` (:mod:`des_swarm.sim.replay`): the team map at every sample,
-  positions, velocities (headings) and navigation modes.
+* ``replay.npz`` (recorded by :mod:`des_swarm.sim.replay`, read by
+  :mod:`des_swarm.results.replay`): the team map at every sample, positions,
+  velocities (headings) and navigation modes.
 * otherwise ``maps.npz`` and ``tracks.csv``: positions every
   ``metrics.period``, headings from consecutive positions, modes from
   ``events.csv``, and the team map only at the snapshot times and at the end
@@ -43,15 +44,14 @@ from matplotlib.patches import Polygon as PolygonPatch
 from PIL import Image
 
 from ..clock import ticks
-from ..sim import replay as replay_mod
+from ..results import replay as replay_mod
+from ..results.reader import RunData, load_run
 from .plotting import (
     CELL_HANDLES,
     HALO,
-    RunData,
     agent_style,
     draw_map,
     headings,
-    load_run,
     new_figure,
     snapshot_times,
     triangle,
@@ -99,7 +99,7 @@ class Timeline:
     """The run's state at any time: positions, headings, modes and the team map's frames.
 
     Args:
-        run: The run's data (:func:`des_swarm.viz.plotting.load_run`).
+        run: The run's data (:func:`des_swarm.results.reader.load_run`).
         replay: The arrays of ``replay.npz``, or ``None`` to use the tracks and snapshots.
     """
 
@@ -135,19 +135,8 @@ class Timeline:
         times = snapshot_times(run.maps)
         frames = [run.maps[f"team_t{t:g}"] for t in times] + [run.maps["team"]]
         times.append(float(run.summary.get("sim_time") or (run.track_t[-1])))
-        prev = np.zeros(frames[-1].size, dtype=np.int8)
-        index, value, offsets = [], [], [0]
-        for m in frames:
-            flat = m.ravel()
-            changed = np.flatnonzero(flat != prev)
-            index.append(changed)
-            value.append(flat[changed])
-            offsets.append(offsets[-1] + len(changed))
-            prev = flat
         self.map_t = np.array(times)
-        self.offsets = np.array(offsets)
-        self.index = np.concatenate(index).astype(np.int64)
-        self.value = np.concatenate(value).astype(np.int8)
+        self.offsets, self.index, self.value = replay_mod.changes(frames)
         self.shape = frames[-1].shape
 
     def _at(self, t: float) -> tuple[int, float]:
@@ -192,30 +181,6 @@ def _modes_from_events(events: pd.DataFrame, t: np.ndarray, n: int) -> np.ndarra
         names = np.array([EVENT_MODE[x] for x in mine["kind"]], dtype=object)
         modes[:, i] = np.where(k >= 0, names[np.maximum(k, 0)], "track")
     return modes
-
-
-class _MapCursor:
-    """The team map as frames are applied in time order."""
-
-    def __init__(self, tl: Timeline):
-        self.tl = tl
-        self.k = 0
-        self.flat = np.zeros(int(np.prod(tl.shape)), dtype=np.int8)
-
-    def advance(self, t: float) -> bool:
-        """Apply every map frame at or before t; whether the map changed."""
-        tl, changed = self.tl, False
-        while self.k < len(tl.map_t) and tl.map_t[self.k] <= t + 1e-9:
-            a, b = tl.offsets[self.k], tl.offsets[self.k + 1]
-            if b > a:
-                self.flat[tl.index[a:b]] = tl.value[a:b]
-                changed = True
-            self.k += 1
-        return changed
-
-    @property
-    def map(self) -> np.ndarray:
-        return self.flat.reshape(self.tl.shape)
 
 
 class _PaletteGifWriter(animation.PillowWriter):
@@ -302,7 +267,7 @@ class _Scene:
         self.fig = new_figure(6.4, 7.2, dpi=dpi)
         ax = self.fig.add_axes((0.11, 0.2, 0.86, 0.72))
         self.ax = ax
-        self.cursor = _MapCursor(tl)
+        self.cursor = replay_mod.MapCursor(tl.map_t, tl.shape, tl.offsets, tl.index, tl.value)
         self.image = draw_map(ax, self.cursor.map, self.cfg)
         self.obstacles = list(ax.patches)  # outlines drawn by draw_map, on top of the map
         self.fig.text(
