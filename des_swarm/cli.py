@@ -12,7 +12,9 @@ import argparse
 import sys
 from pathlib import Path
 
+from . import catalog
 from .config import ConfigError, load, parse_overrides, reference
+from .provenance import describe
 
 EXIT_BAD_INPUT = 2
 
@@ -42,9 +44,17 @@ def _parser() -> argparse.ArgumentParser:
         prog="des-swarm",
         description="Discrete-event simulation of sensor-based multi-agent exploration.",
     )
+    ap.add_argument(
+        "--version", action="version", version=describe(), help="package, model and git version"
+    )
     sub = ap.add_subparsers(dest="command", required=True)
     run = sub.add_parser("run", help="simulate one scenario (default: the paper's)")
-    run.add_argument("scenario", nargs="?", help="scenario TOML file (default: the paper's)")
+    run.add_argument(
+        "scenario",
+        nargs="?",
+        help="scenario TOML file or shipped name (default: the paper's; "
+        f"shipped: {', '.join(catalog.names('scenario'))})",
+    )
     run.add_argument("--seed", type=int, default=None, help="seed (default: sim.seed, 0)")
     run.add_argument("--out", default="runs/latest", help="output directory (default: runs/latest)")
     run.add_argument(
@@ -63,8 +73,15 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--quiet", action="store_true", help="no progress line")
     run.add_argument("--no-figures", action="store_true", help="skip map.png")
     sw = sub.add_parser("sweep", help="run an experiment: factors x levels x replications")
-    sw.add_argument("experiment", help="experiment TOML file (see experiments/*.toml)")
+    sw.add_argument(
+        "experiment",
+        help=f"experiment TOML file or shipped name ({', '.join(catalog.names('experiment'))})",
+    )
     sw.add_argument("--out", required=True, help="output directory (reuse it to resume)")
+    _study_options(sw)
+    sw.add_argument(
+        "--parquet", action="store_true", help="also write runs.parquet and timeseries.parquet"
+    )
     sw.add_argument("--workers", type=int, default=2, help="parallel runs (default 2)")
     sw.add_argument("--scheduler", help="address of a Dask scheduler, e.g. tcp://host:8786")
     sw.add_argument(
@@ -72,8 +89,12 @@ def _parser() -> argparse.ArgumentParser:
     )
     sw.add_argument("--quiet", action="store_true", help="no progress bar")
     tn = sub.add_parser("tune", help="tune the recalculation criteria per radio profile")
-    tn.add_argument("tuning", help="tuning TOML file (see experiments/tune_recalculation.toml)")
+    tn.add_argument(
+        "tuning",
+        help=f"tuning TOML file or shipped name ({', '.join(catalog.names('tuning'))})",
+    )
     tn.add_argument("--out", required=True, help="output directory (reuse it to resume)")
+    _study_options(tn)
     tn.add_argument("--workers", type=int, default=2, help="parallel runs (default 2)")
     tn.add_argument("--scheduler", help="address of a Dask scheduler")
     tn.add_argument("--dask-local", action="store_true", help="start a dask LocalCluster")
@@ -100,6 +121,36 @@ def _parser() -> argparse.ArgumentParser:
     return ap
 
 
+def _study_options(p: argparse.ArgumentParser) -> None:
+    """``--set``, ``--replications`` and ``--allow-mixed-versions`` of sweep and tune."""
+    p.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override a config key for every run, e.g. --set sim.t_max=30 (repeatable); "
+        "applied before validation and recorded in experiment.toml",
+    )
+    p.add_argument(
+        "--replications",
+        type=int,
+        metavar="N",
+        help="replications per level (tune: search seeds) instead of the file's",
+    )
+    p.add_argument(
+        "--allow-mixed-versions",
+        action="store_true",
+        help="reuse finished runs made by another model version (runs.csv tells which)",
+    )
+
+
+def _replications(n: int | None) -> int | None:
+    if n is not None and n < 1:
+        raise ConfigError(f"--replications {n} is not allowed; allowed: an integer >= 1")
+    return n
+
+
 def _fmt(value, pattern: str) -> str:
     if value is None:
         return "never"
@@ -120,7 +171,8 @@ def cmd_run(args: argparse.Namespace) -> int:
                 f"--snapshots {args.snapshots!r} is malformed; allowed: times in seconds "
                 "separated by commas, e.g. 9,23,60"
             ) from None
-    cfg = load(args.scenario, overrides)
+    scenario = catalog.resolve(args.scenario, "scenario") if args.scenario else None
+    cfg = load(scenario, overrides)
     sim = Simulation(cfg, seed=args.seed, progress=not args.quiet)
     result = sim.run()
     out = write_run(result, Path(args.out), figures=not args.no_figures)
@@ -136,7 +188,9 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     from .study import experiment
     from .study.sweep import sweep
 
-    exp = experiment.load(args.experiment)
+    exp = experiment.load(
+        args.experiment, parse_overrides(args.overrides), _replications(args.replications)
+    )
     runs = sweep(
         exp,
         args.out,
@@ -144,6 +198,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         scheduler=args.scheduler,
         dask_local=args.dask_local,
         progress=not args.quiet,
+        allow_mixed_versions=args.allow_mixed_versions,
+        parquet=args.parquet,
     )
     counts = runs["status"].value_counts().to_dict()
     print(f"  {len(runs)} runs: " + ", ".join(f"{v} {k}" for k, v in counts.items()))
@@ -155,7 +211,9 @@ def cmd_tune(args: argparse.Namespace) -> int:
     """``des-swarm tune``."""
     from .study import tuning
 
-    spec = tuning.load(args.tuning)
+    spec = tuning.load(
+        args.tuning, parse_overrides(args.overrides), _replications(args.replications)
+    )
     tuning.tune(
         spec,
         args.out,
@@ -163,6 +221,7 @@ def cmd_tune(args: argparse.Namespace) -> int:
         scheduler=args.scheduler,
         dask_local=args.dask_local,
         progress=not args.quiet,
+        allow_mixed_versions=args.allow_mixed_versions,
     )
     print(f"  results in {args.out}/ (summary.md, trials.csv, best.toml, holdout.csv)")
     return 0

@@ -677,7 +677,7 @@ def _parse_toml(text: str, source: str) -> dict[str, Any]:
 def load(path: str | Path | None = None, overrides: Mapping[str, Any] | None = None) -> Config:
     """Load a scenario TOML file (default: the paper's) and apply dotted overrides."""
     if path is None:
-        text = resources.files("des_swarm").joinpath("scenarios/paper.toml").read_text()
+        text = resources.files("des_swarm").joinpath("experiments/paper.toml").read_text()
         data = _parse_toml(text, "the built-in paper scenario")
     else:
         data = read_toml(path, "scenario")

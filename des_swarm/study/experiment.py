@@ -38,8 +38,10 @@ from typing import Any
 
 import tomli_w
 
+from .. import catalog
 from .. import config as cfgmod
 from ..config import Config, ConfigError
+from ..provenance import MODEL_VERSION
 
 KEYS = (
     "scenario",
@@ -52,7 +54,9 @@ KEYS = (
     "base",
     "name",
     "profiles",
+    "provenance",
 )
+"""Keys of an experiment file (``provenance``: a sweep writes it in its copy; ignored)."""
 DESIGNS = ("grid", "ofat")
 
 
@@ -156,23 +160,85 @@ def _apply(base: Config, level: dict[str, Any]) -> Config:
         ) from None
 
 
-def run_id(cfg: Config) -> str:
-    """Stable id of a run: a hash of its fully resolved config (seed included)."""
+def config_hash(cfg: Config) -> str:
+    """A hash of a fully resolved config (seed included), whatever code runs it."""
     text = json.dumps(cfg.to_dict(), sort_keys=True, default=str)
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
-def load(path: str | Path) -> Experiment:
-    """Read and validate an experiment file; every run's config is built once to check it."""
-    path = Path(path)
-    data = cfgmod.read_toml(path, "experiment")
+def run_id(cfg: Config) -> str:
+    """Stable id of a run: a hash of its resolved config (seed included) and the model version.
+
+    :data:`des_swarm.provenance.MODEL_VERSION` changes whenever results would
+    change, so a sweep resumed after such a change reruns every run instead of
+    reusing results of the older model (``allow_mixed_versions`` reuses them).
+    """
+    text = json.dumps({"config": cfg.to_dict(), "model_version": MODEL_VERSION}, sort_keys=True)
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+def load(
+    path: str | Path,
+    overrides: dict[str, Any] | None = None,
+    replications: int | None = None,
+) -> Experiment:
+    """Read and validate an experiment file; every run's config is built once to check it.
+
+    Args:
+        path: The file, or the name of a shipped experiment (``comm_degradation``).
+        overrides: Dotted keys added to the file's ``[set]`` table before validation
+            (``--set``), e.g. ``{"sim.t_max": 30}``; a factor's own key is refused.
+        replications: Replaces the file's ``replications`` (``--replications``).
+    """
+    path = catalog.resolve(path, "experiment")
+    data = apply_overrides(cfgmod.read_toml(path, "experiment"), overrides, replications)
     exp = from_dict(data, path.parent, name=path.stem)
     exp.runs()  # validates every level
     return exp
 
 
-def from_dict(data: dict[str, Any], root: Path = Path("."), name: str = "experiment") -> Experiment:
-    """Validate plain experiment data (``root``: where relative scenario paths start)."""
+def apply_overrides(
+    data: dict[str, Any], overrides: dict[str, Any] | None, replications: int | None
+) -> dict[str, Any]:
+    """An experiment's (or tuning's) data with ``--set`` keys and ``--replications`` applied.
+
+    Raises:
+        ConfigError: An override names a factor (the factor's levels set it in every run).
+    """
+    data = dict(data)
+    if overrides:
+        factors = flatten_keys(data.get("factors", {}))
+        profiles = data.get("profiles", {}) if isinstance(data.get("profiles"), dict) else {}
+        for key in overrides:
+            section, _, rest = key.partition(".")
+            tables = [v for v in factors.get(section, []) if isinstance(v, dict)]
+            tables += [v for v in profiles.get(section, []) if isinstance(v, dict)]
+            if key in factors or any(rest in t for t in tables):
+                raise ConfigError(
+                    f"--set {key}: a factor of this experiment sets '{key}' at every level; "
+                    "allowed: keys that are not factors (change the levels in the file instead)"
+                )
+        data["set"] = {**flatten_keys(data.get("set", {})), **overrides}
+    if replications is not None:
+        data["replications"] = replications
+    return data
+
+
+def from_dict(
+    data: dict[str, Any],
+    root: Path = Path("."),
+    name: str = "experiment",
+    check_files: bool = True,
+) -> Experiment:
+    """Validate plain experiment data: the one schema, for experiment files and sweep copies.
+
+    Args:
+        data: The parsed TOML.
+        root: Where relative scenario paths start.
+        name: The name if ``data`` has none.
+        check_files: Require the scenario file to exist (off for reading a
+            finished sweep's ``experiment.toml``, which may come from another machine).
+    """
     unknown = [k for k in data if k not in KEYS]
     if unknown:
         raise ConfigError(f"unknown experiment key '{unknown[0]}'; allowed: {', '.join(KEYS)}")
@@ -181,7 +247,7 @@ def from_dict(data: dict[str, Any], root: Path = Path("."), name: str = "experim
         if not isinstance(scenario, str):
             raise ConfigError(f"scenario = {scenario!r} must be a path string")
         scenario = (root / scenario).resolve()
-        if not scenario.is_file():
+        if check_files and not scenario.is_file():
             raise ConfigError(f"scenario = '{data['scenario']}': no such file {scenario}")
     reps = data.get("replications", 10)
     if isinstance(reps, bool) or not isinstance(reps, int) or reps < 1:

@@ -6,36 +6,49 @@ pickles cleanly, so it runs the same in a ``ProcessPoolExecutor`` or on a
 
 The output directory::
 
-    DIR/experiment.toml          the resolved experiment
-    DIR/runs/<run_id>.json       one finished run: factors, seed, status, summary
+    DIR/experiment.toml          the resolved experiment (with --set, --replications
+                                 and the driver's [provenance])
+    DIR/runs/<run_id>.json       one finished run: factors, seed, status, summary, provenance
     DIR/runs/<run_id>.ts.csv     its time series
-    DIR/runs.csv                 one row per run (assembled at the end)
-    DIR/timeseries.csv           every run's time series, with its run_id
+    DIR/runs.csv                 one row per run (assembled at the end), with the
+                                 provenance of the code that made it
+    DIR/timeseries.csv           every run's time series, with its run_id, level,
+                                 replication, seed and factor columns (no merge needed)
+    DIR/runs.parquet, timeseries.parquet   the same tables, with parquet=True (--parquet)
     DIR/summary.csv, summary.md, paired.csv, plots/   the report (des_swarm.study.report)
 
 Resumable and loss-free: the driver writes each finished run atomically
 (time series first, then the JSON, whose presence marks the run done), so
 after a crash or Ctrl-C the same command redoes only the runs without a
-JSON; a run's id is a hash of its resolved config and seed, so it is done
-exactly once. A run that raises is recorded with its error (status
+JSON; a run's id is a hash of its resolved config, seed and the model
+version (:data:`des_swarm.provenance.MODEL_VERSION`), so it is done exactly
+once, and a resume after a change of the model reruns every run rather than
+mixing results of two models (``allow_mixed_versions=True``,
+``--allow-mixed-versions``, reuses the older runs; runs.csv shows each run's
+version). A run that raises is recorded with its error (status
 ``error``), does not stop the sweep, and is retried by the next invocation.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import time
 import traceback
+import warnings
 from collections.abc import Iterable
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from pathlib import Path
 from typing import Any
 
 import pandas as pd
+import tomli_w
 from tqdm import tqdm
 
-from ..config import from_dict
+from ..config import ConfigError, from_dict
+from ..provenance import MODEL_VERSION, provenance
 from ..results.output import atomic_write
+from ..results.records import nullable
 from . import experiment as expmod
 
 SWEEP_DEFAULTS = {"metrics.log_messages": False}
@@ -56,6 +69,7 @@ def execute(run_id: str, config: dict[str, Any], seed: int) -> dict[str, Any]:
             "error": f"{type(exc).__name__}: {exc}",
             "traceback": traceback.format_exc(),
             "wall": time.perf_counter() - t0,
+            "provenance": provenance(),
         }
     return {
         "run_id": run_id,
@@ -64,6 +78,7 @@ def execute(run_id: str, config: dict[str, Any], seed: int) -> dict[str, Any]:
         "summary": result.summary,
         "timeseries": result.timeseries,
         "wall": time.perf_counter() - t0,
+        "provenance": provenance(),  # of the worker that ran it
     }
 
 
@@ -74,13 +89,42 @@ class Store:
         self.out = out
         self.dir = out / "runs"
         self.dir.mkdir(parents=True, exist_ok=True)
+        self.alias: dict[str, str] = {}  # run_id -> the stored run_id of an older model's run
+
+    def _id(self, run_id: str) -> str:
+        return self.alias.get(run_id, run_id)
 
     def done(self, run_id: str) -> bool:
         """Whether ``run_id`` finished without error."""
-        path = self.dir / f"{run_id}.json"
+        path = self.dir / f"{self._id(run_id)}.json"
         if not path.is_file():
             return False
         return json.loads(path.read_text()).get("status") == "ok"
+
+    def timeseries_path(self, run_id: str) -> Path:
+        """Where a run's time series is stored."""
+        return self.dir / f"{self._id(run_id)}.ts.csv"
+
+    def other_versions(self, specs: list[expmod.RunSpec], reuse: bool) -> dict[str, int]:
+        """Finished runs of ``specs``' configs stored under another model version.
+
+        Returns ``{model version: count}``; with ``reuse``, they stand in for
+        the planned runs (:attr:`alias`), else they are left alone (rerun).
+        """
+        wanted = {expmod.config_hash(s.config): s for s in specs if not self.done(s.run_id)}
+        found: dict[str, int] = {}
+        if not wanted:
+            return found
+        for path in sorted(self.dir.glob("*.json")):
+            rec = json.loads(path.read_text())
+            spec = wanted.get(rec.get("config_hash", rec.get("run_id")))
+            if spec is None or rec.get("status") != "ok" or rec["run_id"] == spec.run_id:
+                continue
+            version = str((rec.get("provenance") or {}).get("model_version", "unknown"))
+            found[version] = found.get(version, 0) + 1
+            if reuse:
+                self.alias[spec.run_id] = rec["run_id"]
+        return found
 
     def write(self, spec: expmod.RunSpec, record: dict[str, Any], t_max: float) -> None:
         """Persist one finished run atomically (time series first, then the record)."""
@@ -90,6 +134,7 @@ class Store:
             atomic_write(self.dir / f"{spec.run_id}.ts.csv", lambda f: frame.to_csv(f, index=False))
         row = {
             "run_id": spec.run_id,
+            "config_hash": expmod.config_hash(spec.config),
             "level": spec.level,
             "replication": spec.replication,
             "seed": spec.seed,
@@ -102,7 +147,7 @@ class Store:
 
     def record(self, run_id: str) -> dict[str, Any] | None:
         """The stored record of a run, if any."""
-        path = self.dir / f"{run_id}.json"
+        path = self.dir / f"{self._id(run_id)}.json"
         return json.loads(path.read_text()) if path.is_file() else None
 
 
@@ -129,30 +174,62 @@ def prepare(exp: expmod.Experiment) -> expmod.Experiment:
 
 
 def sweep(
-    exp: expmod.Experiment,
+    exp: expmod.Experiment | str | Path,
     out: str | Path,
     workers: int = 2,
     scheduler: str | None = None,
     dask_local: bool = False,
     progress: bool = True,
     report: bool = True,
+    overrides: dict[str, Any] | None = None,
+    replications: int | None = None,
+    allow_mixed_versions: bool = False,
+    parquet: bool = False,
 ) -> pd.DataFrame:
     """Run every unfinished run of ``exp`` into ``out``; returns the runs table.
 
     Args:
-        exp: The experiment.
+        exp: The experiment, an experiment file, or a shipped experiment's name
+            (``"comm_degradation"``).
         out: Output directory (created; reused to resume).
         workers: Local processes (ignored with Dask).
         scheduler: Address of a running Dask scheduler, e.g. ``tcp://10.0.0.5:8786``.
         dask_local: Start a ``dask.distributed.LocalCluster`` with ``workers`` workers.
         progress: Show a progress bar (runs done, failed, time left).
         report: Write the report (des_swarm.study.report) at the end.
+        overrides: Dotted keys for every run (``--set``), applied before
+            validation and recorded in ``experiment.toml``'s ``[set]``.
+        replications: Replaces the experiment's replications (``--replications``).
+        allow_mixed_versions: Reuse finished runs of the same configs made by
+            another model version (runs.csv's ``model_version`` tells them apart).
+        parquet: Also write ``runs.parquet`` and ``timeseries.parquet``.
+
+    Returns:
+        One row per planned run (nullable dtypes: a time never reached is <NA>).
     """
+    if isinstance(exp, expmod.Experiment):
+        if overrides or replications is not None:
+            exp = _with(exp, overrides, replications)
+    else:
+        exp = expmod.load(exp, overrides, replications)
     exp = prepare(exp)
     out = Path(out)
     store = Store(out)
-    atomic_write(out / "experiment.toml", lambda f: f.write(exp.to_toml()))
+    text = tomli_w.dumps(exp.to_dict() | {"provenance": _plain(provenance())})
+    atomic_write(out / "experiment.toml", lambda f: f.write(text))
     specs = exp.runs()
+    others = store.other_versions(specs, reuse=allow_mixed_versions)
+    if others:
+        shown = ", ".join(f"{n} of model version {v}" for v, n in sorted(others.items()))
+        if allow_mixed_versions:
+            msg = f"{out}: reusing {shown} (now {MODEL_VERSION}): runs.csv mixes model versions"
+        else:
+            msg = (
+                f"{out}: {shown} stored for these configs are not reused (model version now "
+                f"{MODEL_VERSION}); they are rerun. allow_mixed_versions=True "
+                "(--allow-mixed-versions) reuses them"
+            )
+        warnings.warn(msg, stacklevel=2)
     todo = [s for s in specs if not store.done(s.run_id)]
     bar = tqdm(
         total=len(specs),
@@ -171,12 +248,34 @@ def sweep(
             bar.set_postfix(failed=failed)
     finally:
         bar.close()
-    runs = assemble(out, specs, store)
+    runs = assemble(out, specs, store, parquet=parquet)
     if report:
         from .report import write_report
 
         write_report(out)
     return runs
+
+
+def _with(
+    exp: expmod.Experiment, overrides: dict[str, Any] | None, replications: int | None
+) -> expmod.Experiment:
+    """An experiment object with ``--set`` keys and ``--replications`` applied, re-validated."""
+    data = expmod.apply_overrides({"factors": dict(exp.factors)}, overrides, replications)
+    fixed = {**exp.fixed, **data.get("set", {})}
+    new = dataclasses.replace(
+        exp, fixed=fixed, replications=data.get("replications", exp.replications)
+    )
+    if new.replications < 1:
+        raise ConfigError(
+            f"replications = {new.replications!r} is not allowed; allowed: an integer >= 1"
+        )
+    new.runs()  # validates every level with the overrides
+    return new
+
+
+def _plain(d: dict[str, Any]) -> dict[str, Any]:
+    """TOML has no null: unknown provenance fields are left out."""
+    return {k: v for k, v in d.items() if v is not None}
 
 
 def execute_all(
@@ -228,11 +327,24 @@ def _on_dask(args, by_id, workers: int, scheduler: str | None):
             cluster.close()
 
 
-def assemble(out: Path, specs: list[expmod.RunSpec], store: Store) -> pd.DataFrame:
-    """Write runs.csv and timeseries.csv from the stored runs, one row per planned run."""
+PROVENANCE_COLUMNS = ("des_swarm_version", "model_version", "git_commit", "git_dirty")
+"""runs.csv's provenance columns: the code that made each run (on its worker)."""
+
+
+def assemble(
+    out: Path, specs: list[expmod.RunSpec], store: Store, parquet: bool = False
+) -> pd.DataFrame:
+    """Write runs.csv and timeseries.csv from the stored runs, one row per planned run.
+
+    Every time-series row carries its run's ``run_id``, ``level``,
+    ``replication``, ``seed`` and factor columns, so it can be grouped and
+    plotted without a merge. With ``parquet``, also ``runs.parquet`` and
+    ``timeseries.parquet`` (the same tables; much smaller and faster to read).
+    """
     rows, series = [], []
     for spec in specs:
         rec = store.record(spec.run_id)
+        made_by = (rec or {}).get("provenance") or {}
         row: dict[str, Any] = {
             "run_id": spec.run_id,
             "level": spec.level,
@@ -243,22 +355,53 @@ def assemble(out: Path, specs: list[expmod.RunSpec], store: Store) -> pd.DataFra
             **spec.factors,
             "t_max": spec.config.sim.t_max,
             "wall": None if rec is None else rec.get("wall"),
+            **{c: made_by.get(c) for c in PROVENANCE_COLUMNS},
         }
         if rec is not None and rec["status"] == "ok":
             summary = dict(rec["summary"])
             summary.pop("seed", None)
             row |= summary
-            ts_path = store.dir / f"{spec.run_id}.ts.csv"
+            ts_path = store.timeseries_path(spec.run_id)
             if ts_path.is_file():
                 ts = pd.read_csv(ts_path)
-                ts.insert(0, "run_id", spec.run_id)
+                head = {
+                    "run_id": spec.run_id,
+                    "level": spec.level,
+                    "replication": spec.replication,
+                    "seed": spec.seed,
+                    **spec.factors,
+                }
+                for k, (name, value) in enumerate(head.items()):
+                    ts.insert(k, name, [value] * len(ts))
                 series.append(ts)
         rows.append(row)
-    runs = pd.DataFrame(rows)
+    runs = nullable(pd.DataFrame(rows))
     atomic_write(out / "runs.csv", lambda f: runs.to_csv(f, index=False))
     ts_all = pd.concat(series, ignore_index=True) if series else pd.DataFrame(columns=["run_id"])
     atomic_write(out / "timeseries.csv", lambda f: ts_all.to_csv(f, index=False))
+    if parquet:
+        for name, frame in (("runs", runs), ("timeseries", ts_all)):
+            atomic_write(out / f"{name}.parquet", lambda f, fr=frame: _parquet(fr, f), binary=True)
     return runs
 
 
-__all__ = ["Store", "assemble", "execute", "execute_all", "prepare", "sweep"]
+def _parquet(frame: pd.DataFrame, file: Any) -> None:
+    """Parquet via pyarrow; a column of mixed types (a factor of numbers and labels) as text."""
+    frame = frame.copy()
+    for col in frame.columns:
+        if frame[col].dtype == object:
+            kinds = {type(v) for v in frame[col] if v is not None and v == v}
+            if len(kinds) > 1:
+                frame[col] = frame[col].map(lambda v: None if v is None or v != v else str(v))
+    frame.to_parquet(file, engine="pyarrow", index=False)
+
+
+__all__ = [
+    "PROVENANCE_COLUMNS",
+    "Store",
+    "assemble",
+    "execute",
+    "execute_all",
+    "prepare",
+    "sweep",
+]

@@ -43,6 +43,7 @@ from __future__ import annotations
 import itertools
 import math
 import sys
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -51,9 +52,12 @@ import numpy as np
 import pandas as pd
 import tomli_w
 
+from .. import catalog
 from .. import config as cfgmod
 from ..config import Config, ConfigError
+from ..provenance import MODEL_VERSION, provenance
 from ..results.output import atomic_write
+from . import experiment
 from .experiment import RunSpec, run_id
 from .sweep import SWEEP_DEFAULTS, Store, execute_all
 
@@ -77,6 +81,7 @@ KEYS = (
     "profiles",
     "space",
     "name",
+    "provenance",
 )
 
 
@@ -125,6 +130,31 @@ class Tuning:
     profiles: list[tuple[str, dict[str, Any]]]
     space: list[Param]
 
+    def to_dict(self) -> dict[str, Any]:
+        """The resolved tuning, with the provenance of the code that runs it."""
+        d: dict[str, Any] = {
+            "name": self.name,
+            "objective": self.objective,
+            "sampler": self.sampler,
+            "budget": self.budget,
+            "replications": self.replications,
+            "seed": self.seed,
+            "holdout_replications": self.holdout_replications,
+            "holdout_seed": self.holdout_seed,
+            "set": dict(self.fixed),
+            "profiles": [{"label": label, **prof} for label, prof in self.profiles],
+            "space": {
+                p.key: list(p.choices)
+                if p.choices is not None
+                else {"low": p.low, "high": p.high, **({} if p.step is None else {"step": p.step})}
+                for p in self.space
+            },
+            "provenance": {k: v for k, v in provenance().items() if v is not None},
+        }
+        if self.scenario is not None:
+            d["scenario"] = str(self.scenario)
+        return d
+
     def base(self, profile: dict[str, Any]) -> Config:
         """The scenario with the fixed settings and a radio profile applied."""
         return cfgmod.load(self.scenario, {**SWEEP_DEFAULTS, **self.fixed, **profile})
@@ -140,10 +170,30 @@ class Tuning:
         return out
 
 
-def load(path: str | Path) -> Tuning:
-    """Read and validate a tuning file (every profile and the space's corners are built once)."""
-    path = Path(path)
+def load(
+    path: str | Path, overrides: dict[str, Any] | None = None, replications: int | None = None
+) -> Tuning:
+    """Read and validate a tuning file (every profile and the space's corners are built once).
+
+    Args:
+        path: The file, or the name of a shipped tuning (``tune_recalculation``).
+        overrides: Dotted keys added to ``[set]`` before validation (``--set``);
+            a key of the search space is refused.
+        replications: Replaces the search ``replications`` (``--replications``).
+    """
+    path = catalog.resolve(path, "tuning")
     data = cfgmod.read_toml(path, "tuning")
+    if overrides:
+        space = data.get("space", {})
+        clash = [k for k in overrides if k in space]
+        if clash:
+            raise ConfigError(
+                f"--set {clash[0]}: the search space varies '{clash[0]}'; allowed: keys "
+                "that are not in [space]"
+            )
+        data["set"] = {**experiment.flatten_keys(data.get("set", {})), **overrides}
+    if replications is not None:
+        data["replications"] = replications
     unknown = [k for k in data if k not in KEYS]
     if unknown:
         raise ConfigError(f"unknown tuning key '{unknown[0]}'; allowed: {', '.join(KEYS)}")
@@ -253,15 +303,33 @@ class Evaluator:
     """Runs (or reads from the cache) the runs of many (profile, params, seeds) at once."""
 
     def __init__(
-        self, tuning: Tuning, out: Path, workers: int, scheduler: str | None, dask_local: bool
+        self,
+        tuning: Tuning,
+        out: Path,
+        workers: int,
+        scheduler: str | None,
+        dask_local: bool,
+        allow_mixed_versions: bool = False,
     ):
         self.tuning = tuning
         self.store = Store(out)
         self.workers, self.scheduler, self.dask_local = workers, scheduler, dask_local
+        self.allow_mixed_versions = allow_mixed_versions
+        self.comparisons = 0
 
     def values(self, jobs: list[tuple[dict, dict, range]]) -> list[list[tuple[float, bool, int]]]:
         """For each job (profile, params, seeds): [(value, censored, seed)] per seed."""
         specs = [self.tuning.specs(prof, params, seeds) for prof, params, seeds in jobs]
+        others = self.store.other_versions(
+            [s for group in specs for s in group], reuse=self.allow_mixed_versions
+        )
+        if others and not self.allow_mixed_versions:
+            shown = ", ".join(f"{n} of model version {v}" for v, n in sorted(others.items()))
+            warnings.warn(
+                f"{self.store.out}: {shown} not reused (model version now {MODEL_VERSION}); "
+                "--allow-mixed-versions reuses them",
+                stacklevel=2,
+            )
         todo = {s.run_id: s for group in specs for s in group if not self.store.done(s.run_id)}
         for spec, record in execute_all(
             list(todo.values()), self.workers, self.scheduler, self.dask_local
@@ -289,11 +357,18 @@ def tune(
     scheduler: str | None = None,
     dask_local: bool = False,
     progress: bool = True,
+    allow_mixed_versions: bool = False,
 ) -> pd.DataFrame:
-    """Search every profile, evaluate the best on held-out seeds, write the report; trials table."""
+    """Search every profile, evaluate the best on held-out seeds, write the report; trials table.
+
+    Writes ``tuning.toml`` first: the resolved tuning (``[set]`` with any
+    ``--set`` keys, the replications used) and the driver's ``[provenance]``.
+    """
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    ev = Evaluator(tuning, out, workers, scheduler, dask_local)
+    text = tomli_w.dumps(tuning.to_dict())
+    atomic_write(out / "tuning.toml", lambda f: f.write(text))
+    ev = Evaluator(tuning, out, workers, scheduler, dask_local, allow_mixed_versions)
     search = range(tuning.seed, tuning.seed + tuning.replications)
     trials: list[dict[str, Any]] = []
     for label, profile in tuning.profiles:
