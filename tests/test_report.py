@@ -84,8 +84,8 @@ def make_dir(
 
 def one_factor_dir(tmp_path: Path, values10, values20, **kw) -> Path:
     """Factor radio.range = [10, 20]; `coverage` takes the given values per replication."""
-    rows = [run_row({"radio.range": 10}, r, coverage=v) for r, v in enumerate(values10)]
-    rows += [run_row({"radio.range": 20}, r, coverage=v) for r, v in enumerate(values20)]
+    rows = [run_row({"radio.range": 10}, r, distance_travelled=v) for r, v in enumerate(values10)]
+    rows += [run_row({"radio.range": 20}, r, distance_travelled=v) for r, v in enumerate(values20)]
     return make_dir(tmp_path / "sweep", {"radio.range": [10, 20]}, rows, **kw)
 
 
@@ -111,19 +111,19 @@ def test_t_interval_matches_hand_computation():
 
 
 def test_summarise_mean_sd_ci(tmp_path):
-    d = one_factor_dir(tmp_path, [1, 2, 3], [5, 5, 5], metrics=["coverage", "messages_sent"])
+    d = one_factor_dir(tmp_path, [1, 2, 3], [5, 5, 5], metrics=["distance_travelled", "messages_sent"])
     s = report.summarise(d)
     assert list(s.columns[:3]) == ["level", "radio.range", "metric"]
     for c in ("n", "mean", "sd", "ci_low", "ci_high", "reached", "censored", "errors"):
         assert c in s.columns
     assert len(s) == 4  # 2 levels x 2 metrics
-    r = pick(s, "coverage", radio__range=10)
+    r = pick(s, "distance_travelled", radio__range=10)
     assert r["level"] == "radio.range=10"
     assert (r["n"], r["mean"], r["sd"]) == (3, 2.0, 1.0)
     assert r["ci_low"] == pytest.approx(2 - T975_2 / math.sqrt(3))
     assert r["ci_high"] == pytest.approx(2 + T975_2 / math.sqrt(3))
     assert pd.isna(r["reached"]) and pd.isna(r["censored"])  # not a time metric
-    r = pick(s, "coverage", radio__range=20)
+    r = pick(s, "distance_travelled", radio__range=20)
     assert r["sd"] == 0 and r["ci_low"] == r["ci_high"] == 5.0
 
 
@@ -167,16 +167,16 @@ def test_time_metric_uses_each_runs_own_t_max(tmp_path):
 
 
 def test_errored_runs_are_excluded_and_counted(tmp_path):
-    rows = [run_row({"radio.range": 10}, r, coverage=v) for r, v in enumerate([1, 2, 3])]
-    rows.append(run_row({"radio.range": 10}, 3, status="error", coverage=1000.0))
-    rows += [run_row({"radio.range": 20}, r, coverage=1.0) for r in range(2)]
+    rows = [run_row({"radio.range": 10}, r, distance_travelled=v) for r, v in enumerate([1, 2, 3])]
+    rows.append(run_row({"radio.range": 10}, 3, status="error", distance_travelled=1000.0))
+    rows += [run_row({"radio.range": 20}, r, distance_travelled=1.0) for r in range(2)]
     bad = run_row({"radio.range": 20}, 2, status="error")
     for m in METRIC_DEFAULTS:
         bad[m] = np.nan  # an errored run usually has no metrics at all
     rows.append(bad)
     d = make_dir(tmp_path / "s", {"radio.range": [10, 20]}, rows, replications=4)
     s = report.summarise(d)
-    r = pick(s, "coverage", radio__range=10)
+    r = pick(s, "distance_travelled", radio__range=10)
     assert (r["n"], r["mean"], r["errors"]) == (3, 2.0, 1)
     r = pick(s, "time_to_coverage_100", radio__range=20)
     assert (r["n"], r["errors"], r["censored"]) == (2, 1, 2)  # the error is not "censored"
@@ -194,10 +194,10 @@ def test_default_metrics_include_present_communication_metrics(tmp_path):
 
 def test_levels_follow_the_experiment_order_and_match_toml_spellings(tmp_path):
     # levels listed 40, 0, inf; runs.csv spells them as floats / "inf"
-    rows = [run_row({"radio.range": v}, 0, coverage=c) for v, c in ((0.0, 0.1), (np.inf, 0.9))]
-    rows.append(run_row({"radio.range": 40.0}, 0, coverage=0.5))
+    rows = [run_row({"radio.range": v}, 0, distance_travelled=c) for v, c in ((0.0, 0.1), (np.inf, 0.9))]
+    rows.append(run_row({"radio.range": 40.0}, 0, distance_travelled=0.5))
     factors = {"radio.range": [40, 0, math.inf]}
-    d = make_dir(tmp_path / "s", factors, rows, replications=1, metrics=["coverage"])
+    d = make_dir(tmp_path / "s", factors, rows, replications=1, metrics=["distance_travelled"])
     s = report.summarise(d)
     assert list(s["mean"]) == [0.5, 0.1, 0.9]
     p = report.paired_differences(d)  # base = first level = 40
@@ -212,17 +212,17 @@ def test_paired_differences_match_on_replication(tmp_path):
     # are written in a shuffled order. Paired difference: +1 exactly (sd 0); the unpaired
     # difference of the level means is 16 - 20 = -4.
     rows = [
-        run_row({"radio.range": 20}, 1, coverage=21.0),
-        run_row({"radio.range": 10}, 2, coverage=30.0),
-        run_row({"radio.range": 20}, 2, status="error", coverage=-50.0),
-        run_row({"radio.range": 10}, 0, coverage=10.0),
-        run_row({"radio.range": 20}, 0, coverage=11.0),
-        run_row({"radio.range": 10}, 1, coverage=20.0),
+        run_row({"radio.range": 20}, 1, distance_travelled=21.0),
+        run_row({"radio.range": 10}, 2, distance_travelled=30.0),
+        run_row({"radio.range": 20}, 2, status="error", distance_travelled=-50.0),
+        run_row({"radio.range": 10}, 0, distance_travelled=10.0),
+        run_row({"radio.range": 20}, 0, distance_travelled=11.0),
+        run_row({"radio.range": 10}, 1, distance_travelled=20.0),
     ]
-    d = make_dir(tmp_path / "s", {"radio.range": [10, 20]}, rows, metrics=["coverage"])
+    d = make_dir(tmp_path / "s", {"radio.range": [10, 20]}, rows, metrics=["distance_travelled"])
     s = report.summarise(d)
     unpaired = (
-        pick(s, "coverage", radio__range=20)["mean"] - pick(s, "coverage", radio__range=10)["mean"]
+        pick(s, "distance_travelled", radio__range=20)["mean"] - pick(s, "distance_travelled", radio__range=10)["mean"]
     )
     assert unpaired == pytest.approx(-4.0)
     p = report.paired_differences(d)
@@ -240,20 +240,20 @@ def test_paired_ci_excludes_zero_where_unpaired_intervals_overlap(tmp_path):
     # Large spread between replications, small and consistent within-pair differences.
     base, diff = [1.0, 5.0, 9.0], [2.0, 2.5, 3.0]
     d = one_factor_dir(tmp_path, base, [b + e for b, e in zip(base, diff, strict=True)])
-    r = pick(report.paired_differences(d), "coverage", radio__range=20)
+    r = pick(report.paired_differences(d), "distance_travelled", radio__range=20)
     assert (r["mean_diff"], r["sd"]) == (2.5, 0.5)
     assert r["ci_low"] == pytest.approx(2.5 - T975_2 * 0.5 / math.sqrt(3))
     assert r["ci_low"] > 0 and bool(r["ci_excludes_zero"])
     s = report.summarise(d)
-    lo10, hi10 = pick(s, "coverage", radio__range=10)[["ci_low", "ci_high"]]
-    lo20, hi20 = pick(s, "coverage", radio__range=20)[["ci_low", "ci_high"]]
+    lo10, hi10 = pick(s, "distance_travelled", radio__range=10)[["ci_low", "ci_high"]]
+    lo20, hi20 = pick(s, "distance_travelled", radio__range=20)[["ci_low", "ci_high"]]
     assert lo20 < hi10 and lo10 < hi20  # the per-level intervals overlap
 
 
 def test_grid_base_is_the_combination_of_base_levels(tmp_path):
     factors = {"radio.range": [10, 20], "radio.loss": [0.5, 0.0]}
     rows = [
-        run_row({"radio.range": rng, "radio.loss": loss}, r, coverage=rng + loss)
+        run_row({"radio.range": rng, "radio.loss": loss}, r, distance_travelled=rng + loss)
         for rng in (10, 20)
         for loss in (0.5, 0.0)
         for r in range(2)
@@ -264,12 +264,12 @@ def test_grid_base_is_the_combination_of_base_levels(tmp_path):
         rows,
         replications=2,
         base={"radio.range": 20},
-        metrics=["coverage"],
+        metrics=["distance_travelled"],
     )
     p = report.paired_differences(d)
     assert set(p["base_level"]) == {"radio.range=20, radio.loss=0.5"}
     assert len(p) == 3
-    r = pick(p, "coverage", radio__range=10, radio__loss=0.0)
+    r = pick(p, "distance_travelled", radio__range=10, radio__loss=0.0)
     assert r["mean_diff"] == pytest.approx(10.0 - 20.5)
     assert r["varied"] == "radio.range, radio.loss"
 
@@ -277,12 +277,12 @@ def test_grid_base_is_the_combination_of_base_levels(tmp_path):
 def test_three_factor_grid_figure_lines_hold_the_rest_at_base(tmp_path):
     factors = {"a": [1, 2], "b": [10, 20, 30], "c": ["x", "y"]}
     rows = [
-        run_row({"a": a, "b": b, "c": c}, 0, coverage=a * 1000 + b + (0.5 if c == "y" else 0))
+        run_row({"a": a, "b": b, "c": c}, 0, distance_travelled=a * 1000 + b + (0.5 if c == "y" else 0))
         for a in factors["a"]
         for b in factors["b"]
         for c in factors["c"]
     ]
-    d = make_dir(tmp_path / "s", factors, rows, replications=1, metrics=["coverage"])
+    d = make_dir(tmp_path / "s", factors, rows, replications=1, metrics=["distance_travelled"])
     sweep = report.load(d)
     s = report.summarise(sweep)
     assert len(s) == 12
@@ -303,10 +303,10 @@ def ofat_rows(duplicate_base: bool = False) -> list[dict]:
         ({"radio.range": 40, "radio.loss": 0.0}, [0.70, 0.90]),
         ({"radio.range": 20, "radio.loss": 0.5}, [0.30, 0.30]),
     ]
-    rows = [run_row(c, r, coverage=v) for c, vals in combos for r, v in enumerate(vals)]
+    rows = [run_row(c, r, distance_travelled=v) for c, vals in combos for r, v in enumerate(vals)]
     if duplicate_base:  # the base written once per factor, with another label and run_id
         for r, v in enumerate([0.50, 0.60]):
-            row = run_row({"radio.range": 20, "radio.loss": 0.0}, r, coverage=v)
+            row = run_row({"radio.range": 20, "radio.loss": 0.0}, r, distance_travelled=v)
             row["run_id"] += "-dup"
             row["level"] = "radio.loss=0.0"
             rows.append(row)
@@ -322,7 +322,7 @@ def test_ofat_base_and_differences(tmp_path):
         design="ofat",
         replications=2,
         base={"radio.range": 20},
-        metrics=["coverage"],
+        metrics=["distance_travelled"],
     )
     sweep = report.load(d)
     assert sweep.base == {"radio.range": 20, "radio.loss": 0.0}
@@ -346,12 +346,12 @@ def test_ofat_default_base_is_first_level_and_duplicate_base_runs_warn(tmp_path)
         ofat_rows(duplicate_base=True),
         design="ofat",
         replications=2,
-        metrics=["coverage"],
+        metrics=["distance_travelled"],
     )
     with pytest.warns(UserWarning, match="repeat a level and replication"):
         s = report.summarise(d)
     assert len(s) == 4  # the duplicated base is one level
-    assert pick(s, "coverage", radio__range=20, radio__loss=0.0)["n"] == 2
+    assert pick(s, "distance_travelled", radio__range=20, radio__loss=0.0)["n"] == 2
     with pytest.warns(UserWarning):
         p = report.paired_differences(d)
     assert len(p) == 3
@@ -363,9 +363,9 @@ def test_ofat_empty_factor_cells_mean_base(tmp_path):
         if row["radio.range"] == 20 and row["radio.loss"] == 0.5:
             row["radio.range"] = np.nan
     factors = {"radio.range": [20, 10, 40], "radio.loss": [0.0, 0.5]}
-    d = make_dir(tmp_path / "s", factors, rows, design="ofat", replications=2, metrics=["coverage"])
+    d = make_dir(tmp_path / "s", factors, rows, design="ofat", replications=2, metrics=["distance_travelled"])
     p = report.paired_differences(d)
-    assert pick(p, "coverage", radio__range=20, radio__loss=0.5)["mean_diff"] == pytest.approx(
+    assert pick(p, "distance_travelled", radio__range=20, radio__loss=0.5)["mean_diff"] == pytest.approx(
         -0.25
     )
 
@@ -411,7 +411,7 @@ def test_coverage_curves_carry_forward_and_band(tmp_path):
     b = c[c["radio.range"] == 20]
     at4 = b[b["t"] == 4.0].iloc[0]
     assert at4["mean"] == pytest.approx((0.4 + 0.24) / 2)
-    n, mean, sd, lo, hi = report.t_interval([0.4, 0.24])
+    n, mean, sd, lo, hi = report.st.bounded_interval([0.4, 0.24])  # coverage stays in [0, 1]
     assert (at4["ci_low"], at4["ci_high"]) == pytest.approx((lo, hi))
     assert at4["ci_high"] > at4["ci_low"]
 
@@ -444,7 +444,7 @@ def test_write_report_writes_every_file(tmp_path):
                 combo = {"radio.range": rng, "radio.loss": loss}
                 t90 = np.nan if (rng == 10 and r == 0) else 30.0 + r - rng / 10 + 10 * loss
                 rows.append(
-                    run_row(combo, r, time_to_coverage_90=t90, coverage=0.8 + rng / 100 - loss / 10)
+                    run_row(combo, r, time_to_coverage_90=t90, distance_travelled=0.8 + rng / 100 - loss / 10)
                 )
                 ts.append(series(rows[-1]["run_id"], 100.0, lambda t, k=rng: min(1.0, t / k / 8)))
     rows.append(run_row({"radio.range": 20, "radio.loss": 0.5}, 3, status="error"))
@@ -475,18 +475,18 @@ def test_write_report_writes_every_file(tmp_path):
     assert "≥" in md  # the censored time mean is marked as a lower bound
     assert "20-0.5-r3" in md and "boom" in md  # the errored run is listed
     assert "Base level: **radio.range=10, radio.loss=0.0**" in md
-    assert "best (lowest) mean" in md
+    assert "best (lowest) restricted mean" in md
     summary = pd.read_csv(d / "summary.csv")
     assert len(summary) == 4
     assert pd.read_csv(d / "paired.csv")["level"].nunique() == 3
 
 
 def test_write_report_without_timeseries_warns_and_skips_curve(tmp_path):
-    d = one_factor_dir(tmp_path, [1, 2, 3], [2, 3, 4], metrics=["coverage"])
+    d = one_factor_dir(tmp_path, [1, 2, 3], [2, 3, 4], metrics=["distance_travelled"])
     with pytest.warns(UserWarning, match="timeseries.csv"):
         paths = report.write_report(d)
     assert {p.name for p in paths} == {
-        "summary.csv", "paired.csv", "summary.md", "coverage_vs_radio.range.png",
+        "summary.csv", "paired.csv", "summary.md", "distance_travelled_vs_radio.range.png",
     }  # fmt: skip
     assert "No timeseries.csv" in (d / "summary.md").read_text()
 
@@ -538,7 +538,7 @@ def test_bad_experiment_is_refused(tmp_path):
 def test_unquoted_dotted_factor_keys_are_flattened(tmp_path):
     d = one_factor_dir(tmp_path, [1, 2], [3, 4], replications=2)
     (d / "experiment.toml").write_text(
-        'design = "grid"\nreplications = 2\nmetrics = ["coverage"]\n'
+        'design = "grid"\nreplications = 2\nmetrics = ["distance_travelled"]\n'
         "[factors]\nradio.range = [10, 20]\n"
     )
     assert list(report.summarise(d)["mean"]) == [1.5, 3.5]

@@ -18,11 +18,18 @@ Conventions (they are repeated in ``summary.md``):
 * Statistics use the runs whose ``status`` is ``"ok"``; errored runs are
   excluded and counted per level in ``errors``.
 * Intervals are 95 % Student-t intervals across replications:
-  ``mean +- t_{0.975, n-1} * sd / sqrt(n)`` with the sample sd (ddof 1).
+  ``mean +- t_{0.975, n-1} * sd / sqrt(n)`` with the sample sd (ddof 1);
+  metrics bounded to [0, 1] (coverage, shares) get the logit interval of
+  :func:`des_swarm.study.stats.bounded_interval`, which stays inside [0, 1].
+  The statistics themselves live in :mod:`des_swarm.study.stats`.
 * Time metrics (``time_to_*`` columns) are right-censored: a run that never
   reached the coverage level has an empty value, and is counted at its
-  ``t_max`` (a lower bound of the true time). Means that include such runs
-  are lower bounds, and ``censored`` counts them; nothing is dropped.
+  ``t_max``. Their ``mean`` is the mean restricted to t_max,
+  E[min(T, t_max)]; ``censored`` counts such runs; nothing is dropped. Per
+  level they also get the share of runs that reached the level (Wilson
+  interval), the Kaplan-Meier median with its interval, and a log-rank
+  p-value against the base level. A metric censored in every run of a level
+  has no interval ("all censored, no CI").
 * Other metrics: an ok run with an empty or non-finite value is left out of
   that metric only, and counted in ``missing``.
 * The base level is the combination of each factor's base level (the
@@ -46,15 +53,14 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
-from scipy import stats
 
 from ..results.output import atomic_write
-from .experiment import flatten_keys
-
-CONFIDENCE = 0.95
-"""Coverage probability of every interval in this module."""
+from . import experiment as expmod
+from . import stats as st
+from .stats import CONFIDENCE, t_interval  # noqa: F401 - CONFIDENCE: re-exported
 
 DEFAULT_METRICS = (
+    "time_to_coverage_50",
     "time_to_coverage_90",
     "time_to_coverage_95",
     "time_to_coverage_99",
@@ -77,7 +83,23 @@ OPTIONAL_METRICS = (
 
 REQUIRED_COLUMNS = ("run_id", "level", "replication", "status")
 
-DESIGNS = ("grid", "ofat")
+BOUNDED = {
+    "coverage",
+    "accessible_coverage",
+    "connected_fraction",
+    "redundant_share",
+    "fill_precision",
+}
+"""Metrics whose values lie in [0, 1] (besides ``obstacle_k_recall`` and ``obstacle_k_known``)."""
+
+MIN_RUNS_FOR_BEST = 3
+"""A level is called best only when every compared level has at least this many values."""
+
+
+def is_bounded(metric: str) -> bool:
+    """Whether ``metric`` lies in [0, 1] (a fraction): its intervals stay there."""
+    return metric in BOUNDED or re.fullmatch(r"obstacle_\d+_(recall|known)", metric) is not None
+
 
 # +1: higher is better, -1: lower is better; other metrics have no preferred direction.
 DIRECTION = {
@@ -100,8 +122,8 @@ DIRECTION = {
 UNITS = {
     "sim_time": "s",
     "t_max": "s",
-    "coverage": "fraction of the area",
-    "accessible_coverage": "fraction of free cells",
+    "coverage": "fraction of the area, 0-1",
+    "accessible_coverage": "fraction of free cells, 0-1",
     "distance_travelled": "m, all agents",
     "messages_sent": "messages",
     "messages_delivered": "messages",
@@ -109,7 +131,9 @@ UNITS = {
     "bytes_sent": "bytes",
     "min_agent_distance": "m",
     "min_obstacle_distance": "m",
-    "connected_fraction": "fraction",
+    "connected_fraction": "fraction of samples, 0-1",
+    "redundant_share": "fraction, 0-1",
+    "fill_precision": "fraction, 0-1",
     "mean_components": "components",
     "mean_info_age": "s",
 }
@@ -197,36 +221,25 @@ def load(dir: str | os.PathLike[str]) -> Sweep:
 
 
 def _read_experiment(path: Path) -> dict[str, Any]:
+    """``experiment.toml`` validated by the one experiment schema (:mod:`.experiment`).
+
+    Returns its :meth:`~des_swarm.study.experiment.Experiment.to_dict`: factors
+    and base by level (profile factors by label, as in runs.csv), dotted keys.
+    """
     if not path.is_file():
         raise ValueError(f"{path}: not found; a sweep directory needs experiment.toml")
     try:
-        exp = tomllib.loads(path.read_text(encoding="utf-8"))
+        raw = tomllib.loads(path.read_text(encoding="utf-8"))
     except tomllib.TOMLDecodeError as e:
         raise ValueError(f"{path}: not valid TOML: {e}") from e
-    factors = flatten_keys(exp.get("factors"))
-    if not factors:
-        raise ValueError(f"{path}: needs a non-empty [factors] table (dotted key -> levels)")
-    for key, levels in factors.items():
-        if not isinstance(levels, list) or not levels:
-            raise ValueError(f"{path}: factor {key!r} needs a non-empty list of levels")
-    exp["factors"] = factors
-    design = exp.get("design")
-    if design not in DESIGNS:
-        raise ValueError(f"{path}: design = {design!r}; allowed: {', '.join(map(repr, DESIGNS))}")
-    base = flatten_keys(exp.get("base", {}))
-    unknown = sorted(set(base) - set(factors))
-    if unknown:
-        raise ValueError(f"{path}: [base] names keys that are not factors: {', '.join(unknown)}")
-    exp["base"] = base
-    if "replications" in exp and not (
-        isinstance(exp["replications"], int) and exp["replications"] > 0
-    ):
-        raise ValueError(f"{path}: replications = {exp['replications']!r}; needs an integer > 0")
-    metrics = exp.get("metrics")
-    if metrics is not None and not (
-        isinstance(metrics, list) and all(isinstance(m, str) for m in metrics)
-    ):
-        raise ValueError(f"{path}: metrics needs a list of column names")
+    try:
+        exp = expmod.from_dict(raw, path.parent, check_files=False).to_dict()
+    except ValueError as e:
+        raise ValueError(f"{path}: {e}") from None
+    if "replications" not in raw:  # inferred from runs.csv instead
+        exp.pop("replications")
+    if "metrics" not in raw:
+        exp.pop("metrics", None)
     return exp
 
 
@@ -425,24 +438,6 @@ def is_time_metric(metric: str) -> bool:
     return metric.startswith("time_to_")
 
 
-def t_interval(values: Iterable[float]) -> tuple[int, float, float, float, float]:
-    """``(n, mean, sd, ci_low, ci_high)`` of ``values``: a 95 % Student-t interval.
-
-    The sd is the sample sd (ddof 1). With one value the sd and the interval
-    are NaN; with none, everything but ``n`` is NaN.
-    """
-    x = np.asarray(list(values), dtype=float)
-    n = len(x)
-    if n == 0:
-        return 0, math.nan, math.nan, math.nan, math.nan
-    mean = float(x.mean())
-    if n == 1:
-        return 1, mean, math.nan, math.nan, math.nan
-    sd = float(x.std(ddof=1))
-    half = float(stats.t.ppf(0.5 + CONFIDENCE / 2, n - 1)) * sd / math.sqrt(n)
-    return n, mean, sd, mean - half, mean + half
-
-
 def _values(ok: pd.DataFrame, metric: str, runs_csv: Path) -> tuple[pd.Series, pd.Series]:
     """(values, censored) of ``metric`` for the ok runs ``ok``, indexed like ``ok``.
 
@@ -472,7 +467,11 @@ def _values(ok: pd.DataFrame, metric: str, runs_csv: Path) -> tuple[pd.Series, p
                     f"{runs_csv}: {metric} and t_max are both empty for run(s) "
                     f"{ok.loc[bad, 'run_id'].tolist()[:5]}"
                 )
-            v = v.where(~censored, t_max)
+            times, cens = st.censor(
+                [None if c else x for x, c in zip(v, censored, strict=True)], t_max
+            )
+            v = pd.Series(times, index=v.index)
+            censored = pd.Series(cens, index=v.index)
         return v, censored
     keep = np.isfinite(v)
     return v[keep], pd.Series(False, index=v.index[keep])
@@ -489,7 +488,7 @@ def _resolve_metrics(sweep: Sweep, metrics: Sequence[str] | None) -> list[str]:
 def summarise(
     dir_or_sweep: str | os.PathLike[str] | Sweep, metrics: Sequence[str] | None = None
 ) -> pd.DataFrame:
-    """Per level and metric: n, mean, sd and 95 % t-interval over the ok runs.
+    """Per level and metric: n, mean, sd and 95 % interval over the ok runs; survival columns.
 
     Args:
         dir_or_sweep: A sweep directory or a :class:`Sweep`.
@@ -501,8 +500,13 @@ def summarise(
         ``mean``, ``sd``, ``ci_low``, ``ci_high``, ``reached`` and ``censored``
         (time metrics only, else NA), ``missing`` (ok runs without a finite
         value; non-time metrics) and ``errors`` (errored runs at the level).
-        Censored time values are counted at ``t_max``: where ``censored > 0``
-        the mean is a lower bound.
+        Censored time values are counted at ``t_max``: the mean of a time
+        metric is the mean restricted to t_max. Time metrics also get
+        :data:`SURVIVAL_COLUMNS`: ``reached_share`` with its Wilson interval,
+        the Kaplan-Meier median ``km_median`` (``inf``: not reached by t_max)
+        with its interval, and ``logrank_p`` against the base level (NaN at
+        the base). Intervals of bounded metrics (:func:`is_bounded`) stay in
+        [0, 1]; a time metric censored in every run has no interval (NaN).
     """
     sweep = _as_sweep(dir_or_sweep)
     chosen = _resolve_metrics(sweep, metrics)
@@ -512,34 +516,69 @@ def summarise(
     errors = df[~df["_ok"]].groupby("_lid").size()
     factors = list(sweep.factors)
     empty = ok.iloc[:0]
+    runs_csv = sweep.dir / "runs.csv"
+    try:
+        base_lid = _base_lid(sweep, levels)
+    except ValueError:
+        base_lid = None
     rows = []
     for lev in levels.to_dict("records"):
         runs = by_level.get(lev["_lid"], empty)
         for metric in chosen:
-            values, censored = _values(runs, metric, sweep.dir / "runs.csv")
-            n, mean, sd, lo, hi = t_interval(values)
+            values, censored = _values(runs, metric, runs_csv)
+            interval = st.bounded_interval if is_bounded(metric) else st.t_interval
+            n, mean, sd, lo, hi = interval(values)
             time = is_time_metric(metric)
-            rows.append(
-                {
-                    "level": lev["level"],
-                    **{f: lev[f] for f in factors},
-                    "metric": metric,
-                    "n": n,
-                    "mean": mean,
-                    "sd": sd,
-                    "ci_low": lo,
-                    "ci_high": hi,
-                    "reached": int((~censored).sum()) if time else pd.NA,
-                    "censored": int(censored.sum()) if time else pd.NA,
-                    "missing": len(runs) - n,
-                    "errors": int(errors.get(lev["_lid"], 0)),
+            row = {
+                "level": lev["level"],
+                **{f: lev[f] for f in factors},
+                "metric": metric,
+                "n": n,
+                "mean": mean,
+                "sd": sd,
+                "ci_low": lo,
+                "ci_high": hi,
+                "reached": int((~censored).sum()) if time else pd.NA,
+                "censored": int(censored.sum()) if time else pd.NA,
+                "missing": len(runs) - n,
+                "errors": int(errors.get(lev["_lid"], 0)),
+            }
+            row |= dict.fromkeys(SURVIVAL_COLUMNS, math.nan)
+            if time and n:
+                if censored.all():  # all at t_max: the mean is t_max, and there is no interval
+                    row["sd"] = row["ci_low"] = row["ci_high"] = math.nan
+                share, s_lo, s_hi = st.wilson(int((~censored).sum()), n)
+                median, m_lo, m_hi = st.kaplan_meier(values, censored)
+                row |= {
+                    "reached_share": share,
+                    "reached_ci_low": s_lo,
+                    "reached_ci_high": s_hi,
+                    "km_median": median,
+                    "km_median_ci_low": m_lo,
+                    "km_median_ci_high": m_hi,
                 }
-            )
+                if base_lid is not None and lev["_lid"] != base_lid:
+                    bv, bc = _values(by_level.get(base_lid, empty), metric, runs_csv)
+                    row["logrank_p"] = st.logrank(values, censored, bv, bc)
+            rows.append(row)
     columns = ["level", *factors, "metric", "n", "mean", "sd", "ci_low", "ci_high"]
-    out = pd.DataFrame(rows, columns=[*columns, "reached", "censored", "missing", "errors"])
+    columns += ["reached", "censored", "missing", "errors", *SURVIVAL_COLUMNS]
+    out = pd.DataFrame(rows, columns=columns)
     for c in ("reached", "censored"):
         out[c] = out[c].astype("Int64")
     return out
+
+
+SURVIVAL_COLUMNS = (
+    "reached_share",
+    "reached_ci_low",
+    "reached_ci_high",
+    "km_median",
+    "km_median_ci_low",
+    "km_median_ci_high",
+    "logrank_p",
+)
+"""summarise()'s columns for time metrics (NaN for the others; inf: median not reached)."""
 
 
 def paired_differences(
@@ -666,23 +705,6 @@ def _hold(t: np.ndarray, y: np.ndarray, grid: np.ndarray, end: float) -> np.ndar
     return out
 
 
-def _column_stats(m: np.ndarray) -> tuple[np.ndarray, ...]:
-    """Per column of ``m`` (runs x times, NaN = no value): n, mean, sd, ci_low, ci_high."""
-    have = ~np.isnan(m)
-    n = have.sum(axis=0)
-    total = np.where(have, m, 0.0).sum(axis=0)
-    mean = np.full(m.shape[1], np.nan)
-    np.divide(total, n, out=mean, where=n > 0)
-    dev = np.where(have, m - mean, 0.0)
-    var = np.full(m.shape[1], np.nan)
-    np.divide((dev**2).sum(axis=0), n - 1, out=var, where=n > 1)
-    sd = np.sqrt(var)
-    tq = np.full(m.shape[1], np.nan)
-    tq[n > 1] = stats.t.ppf(0.5 + CONFIDENCE / 2, n[n > 1] - 1)
-    half = tq * sd / np.sqrt(np.maximum(n, 1))
-    return n, mean, sd, mean - half, mean + half
-
-
 def coverage_curves(
     dir_or_sweep: str | os.PathLike[str] | Sweep, grid_step: float = 0.5
 ) -> pd.DataFrame:
@@ -748,7 +770,7 @@ def coverage_curves(
                 end = min(max(t.max(), sim_time[i] if not math.isnan(sim_time[i]) else 0), limit)
             rows.append(_hold(t, y, grid, end))
         m = np.vstack(rows) if rows else np.full((0, len(grid)), np.nan)
-        n, mean, sd, lo, hi = _column_stats(m)
+        n, mean, sd, lo, hi = st.column_stats(m, bounded=True)
         frame = pd.DataFrame({"t": grid, "n": n, "mean": mean, "sd": sd})
         frame["ci_low"], frame["ci_high"] = lo, hi
         for f in reversed(factors):
@@ -824,12 +846,46 @@ def _yes_no(flag: Any) -> str:
     return "n/a" if pd.isna(flag) else ("yes" if flag else "no")
 
 
-def _mean_ci(row: Mapping[str, Any]) -> str:
+def _mean_ci(row: Mapping[str, Any], bounded: bool = False) -> str:
+    """``mean ± half-width``; a bounded metric's interval as ``mean [low, high]``."""
     if row["n"] == 0:
         return "n/a"
+    if is_time_metric(row["metric"]) and row["censored"] == row["n"]:
+        return f"≥ {_fmt(row['mean'])} (all censored, no CI)"
+    prefix = "≥ " if is_time_metric(row["metric"]) and row["censored"] else ""
     if row["n"] == 1 or math.isnan(row["ci_high"]):
-        return f"{_fmt(row['mean'])} (one run, no CI)"
-    return f"{_fmt(row['mean'])} ± {_fmt((row['ci_high'] - row['ci_low']) / 2)}"
+        return f"{prefix}{_fmt(row['mean'])} (one run, no CI)"
+    if bounded:
+        return f"{_fmt(row['mean'])} [{_fmt(row['ci_low'])}, {_fmt(row['ci_high'])}]"
+    return f"{prefix}{_fmt(row['mean'])} ± {_fmt((row['ci_high'] - row['ci_low']) / 2)}"
+
+
+def _share(row: Mapping[str, Any]) -> str:
+    if row["n"] == 0:
+        return "n/a"
+    return (
+        f"{row['reached']}/{row['n']} = {_fmt(row['reached_share'])} "
+        f"[{_fmt(row['reached_ci_low'])}, {_fmt(row['reached_ci_high'])}]"
+    )
+
+
+def _median(row: Mapping[str, Any]) -> str:
+    if row["n"] == 0:
+        return "n/a"
+    med, lo, hi = row["km_median"], row["km_median_ci_low"], row["km_median_ci_high"]
+    if math.isinf(med):
+        return "not reached (> t_max)"
+
+    def edge(x: float) -> str:
+        return "> t_max" if math.isinf(x) else _fmt(x)
+
+    return f"{_fmt(med)} [{edge(lo)}, {edge(hi)}]"
+
+
+def _p(x: Any) -> str:
+    if x is None or (isinstance(x, float) and math.isnan(x)):
+        return "—"
+    return f"{x:.3g}" if x >= 1e-3 else "< 0.001"
 
 
 def _censor_note(d: Mapping[str, Any]) -> str:
@@ -845,8 +901,28 @@ def _censor_note(d: Mapping[str, Any]) -> str:
     return f"; {d['censored_pairs']} pair(s) involve runs censored at t_max ({kind})"
 
 
+def _no_best(metric: str, rows: pd.DataFrame) -> str | None:
+    """Why no level may be called best for ``metric`` (None: one may)."""
+    if rows["n"].min() < MIN_RUNS_FOR_BEST:
+        return f"fewer than {MIN_RUNS_FOR_BEST} values at some level (n = {rows['n'].min()})"
+    if rows["n"].nunique() > 1:
+        return f"unequal numbers of values per level ({', '.join(map(str, rows['n'].unique()))})"
+    if is_time_metric(metric):
+        all_censored = rows[rows["censored"] == rows["n"]]
+        if len(all_censored) > 1:
+            return (
+                f"{len(all_censored)} levels are censored in every run (a tie at t_max: "
+                "their order is unknown)"
+            )
+    return None
+
+
 def _best_line(metric: str, rows: pd.DataFrame, paired: pd.DataFrame, base_label: str) -> str:
-    """One plain-English sentence on the best level for ``metric`` and its difference."""
+    """One plain-English sentence on the best level for ``metric`` and its difference.
+
+    No level is called best on fewer than :data:`MIN_RUNS_FOR_BEST` values,
+    on unequal numbers of values, or on a tie (of censored values, or of means).
+    """
     rows = rows[rows["n"] > 0]
     if rows.empty:
         return f"`{metric}`: no values (no ok run has a finite value)."
@@ -858,11 +934,21 @@ def _best_line(metric: str, rows: pd.DataFrame, paired: pd.DataFrame, base_label
             f"`{metric}` has no preferred direction: highest mean at {hi['level']} "
             f"({_fmt(hi['mean'])}), lowest at {lo['level']} ({_fmt(lo['mean'])})."
         )
+    why = _no_best(metric, rows)
     best = rows.loc[rows["mean"].idxmax() if direction > 0 else rows["mean"].idxmin()]
+    ties = rows[np.isclose(rows["mean"].to_numpy(float), float(best["mean"]), rtol=0, atol=1e-12)]
+    if why is None and len(ties) > 1:
+        tied_censored = is_time_metric(metric) and (ties["censored"] > 0).any()
+        why = f"{len(ties)} levels tie at {_fmt(best['mean'])}" + (
+            " with censored values" if tied_censored else ""
+        )
+    if why is not None:
+        return f"`{metric}`: no level is called best: {why}."
     word = "highest" if direction > 0 else "lowest"
-    head = f"`{metric}`: best ({word}) mean at **{best['level']}** ({_fmt(best['mean'])}"
+    kind = "restricted mean" if is_time_metric(metric) else "mean"
+    head = f"`{metric}`: best ({word}) {kind} at **{best['level']}** ({_fmt(best['mean'])}"
     if is_time_metric(metric) and best["censored"]:
-        head += f", a lower bound: {best['censored']} of {best['n']} runs censored at t_max"
+        head += f"; {best['censored']} of {best['n']} runs censored at t_max"
     head += ")"
     if best["level"] == base_label:
         return f"{head}, which is the base level."
@@ -909,11 +995,20 @@ def _markdown(
     out += ["", f"Base level: **{base_label}**.", "", "## Conventions", ""]
     out += [
         "- Intervals are 95 % Student-t intervals across replications "
-        "(mean ± t · sd / √n); tables show mean ± half-width.",
+        "(mean ± t · sd / √n); tables show mean ± half-width. Metrics bounded to [0, 1] "
+        "(coverage, shares) get a logit interval that stays inside [0, 1], shown as "
+        "mean [low, high]. Coverage is a fraction of the area (0-1) in every table and figure.",
         "- Errored runs are excluded from all statistics and counted in *errors*.",
         "- Time-to-coverage metrics are right-censored: a run that never reached the "
-        "coverage level is counted at its t_max. A mean marked **≥** includes such runs "
-        "and is a lower bound; *reached* and *censored* count the runs.",
+        "coverage level is counted at its t_max, so their mean is the **mean restricted to "
+        "t_max**, E[min(T, t_max)]; **≥** marks a level with censored runs (the unrestricted "
+        "mean is at least this). A level censored in every run has no interval.",
+        "- For time metrics, *reached* is the share of runs that reached the level (Wilson "
+        "95 % interval); *KM median* is the Kaplan-Meier median time with its 95 % interval "
+        "(log-log band; *> t_max*: not reached within the runs); *log-rank p* tests the "
+        "level's times against the base level's (censoring included).",
+        f"- No level is called best on fewer than {MIN_RUNS_FOR_BEST} values, on unequal "
+        "numbers of values per level, or on a tie (such as levels censored in every run).",
         "- Other metrics: an ok run without a finite value is left out of that metric.",
         "- Coverage curves: a run that stopped early at full coverage is carried forward at "
         "its last value (coverage never decreases).",
@@ -923,16 +1018,30 @@ def _markdown(
     ]
     for metric, rows in summary.groupby("metric", sort=False):
         time = is_time_metric(metric)
-        header = ["level", "n", "mean ± 95 % CI", *(["reached", "censored"] if time else [])]
+        bounded = is_bounded(metric)
+        if time:
+            header = ["level", "n", "restricted mean ± 95 % CI", "reached [95 % CI]"]
+            header += ["KM median [95 % CI]", "log-rank p vs base", "errors"]
+        else:
+            header = ["level", "n", "mean [95 % CI]" if bounded else "mean ± 95 % CI", "errors"]
         body = []
         for r in rows.to_dict("records"):
-            mean = _mean_ci(r)
-            if time and r["censored"] and r["n"]:
-                mean = "≥ " + mean
-            extra = [r["reached"], r["censored"]] if time else []
-            body.append([r["level"], r["n"], mean, *extra, r["errors"]])
+            if time:
+                body.append(
+                    [
+                        r["level"],
+                        r["n"],
+                        _mean_ci(r),
+                        _share(r),
+                        _median(r),
+                        _p(r["logrank_p"]),
+                        r["errors"],
+                    ]
+                )
+            else:
+                body.append([r["level"], r["n"], _mean_ci(r, bounded), r["errors"]])
         out += ["", f"### `{metric}`: {metric_label(metric)}", ""]
-        out += _table([*header, "errors"], body)
+        out += _table(header, body)
     out += ["", f"## Paired differences vs the base ({base_label})", ""]
     out += [
         "Level minus base, per replication (matched on `replication`), then the mean "
