@@ -111,7 +111,9 @@ def test_t_interval_matches_hand_computation():
 
 
 def test_summarise_mean_sd_ci(tmp_path):
-    d = one_factor_dir(tmp_path, [1, 2, 3], [5, 5, 5], metrics=["distance_travelled", "messages_sent"])
+    d = one_factor_dir(
+        tmp_path, [1, 2, 3], [5, 5, 5], metrics=["distance_travelled", "messages_sent"]
+    )
     s = report.summarise(d)
     assert list(s.columns[:3]) == ["level", "radio.range", "metric"]
     for c in ("n", "mean", "sd", "ci_low", "ci_high", "reached", "censored", "errors"):
@@ -194,7 +196,9 @@ def test_default_metrics_include_present_communication_metrics(tmp_path):
 
 def test_levels_follow_the_experiment_order_and_match_toml_spellings(tmp_path):
     # levels listed 40, 0, inf; runs.csv spells them as floats / "inf"
-    rows = [run_row({"radio.range": v}, 0, distance_travelled=c) for v, c in ((0.0, 0.1), (np.inf, 0.9))]
+    rows = [
+        run_row({"radio.range": v}, 0, distance_travelled=c) for v, c in ((0.0, 0.1), (np.inf, 0.9))
+    ]
     rows.append(run_row({"radio.range": 40.0}, 0, distance_travelled=0.5))
     factors = {"radio.range": [40, 0, math.inf]}
     d = make_dir(tmp_path / "s", factors, rows, replications=1, metrics=["distance_travelled"])
@@ -222,7 +226,8 @@ def test_paired_differences_match_on_replication(tmp_path):
     d = make_dir(tmp_path / "s", {"radio.range": [10, 20]}, rows, metrics=["distance_travelled"])
     s = report.summarise(d)
     unpaired = (
-        pick(s, "distance_travelled", radio__range=20)["mean"] - pick(s, "distance_travelled", radio__range=10)["mean"]
+        pick(s, "distance_travelled", radio__range=20)["mean"]
+        - pick(s, "distance_travelled", radio__range=10)["mean"]
     )
     assert unpaired == pytest.approx(-4.0)
     p = report.paired_differences(d)
@@ -277,7 +282,9 @@ def test_grid_base_is_the_combination_of_base_levels(tmp_path):
 def test_three_factor_grid_figure_lines_hold_the_rest_at_base(tmp_path):
     factors = {"a": [1, 2], "b": [10, 20, 30], "c": ["x", "y"]}
     rows = [
-        run_row({"a": a, "b": b, "c": c}, 0, distance_travelled=a * 1000 + b + (0.5 if c == "y" else 0))
+        run_row(
+            {"a": a, "b": b, "c": c}, 0, distance_travelled=a * 1000 + b + (0.5 if c == "y" else 0)
+        )
         for a in factors["a"]
         for b in factors["b"]
         for c in factors["c"]
@@ -363,11 +370,13 @@ def test_ofat_empty_factor_cells_mean_base(tmp_path):
         if row["radio.range"] == 20 and row["radio.loss"] == 0.5:
             row["radio.range"] = np.nan
     factors = {"radio.range": [20, 10, 40], "radio.loss": [0.0, 0.5]}
-    d = make_dir(tmp_path / "s", factors, rows, design="ofat", replications=2, metrics=["distance_travelled"])
-    p = report.paired_differences(d)
-    assert pick(p, "distance_travelled", radio__range=20, radio__loss=0.5)["mean_diff"] == pytest.approx(
-        -0.25
+    d = make_dir(
+        tmp_path / "s", factors, rows, design="ofat", replications=2, metrics=["distance_travelled"]
     )
+    p = report.paired_differences(d)
+    assert pick(p, "distance_travelled", radio__range=20, radio__loss=0.5)[
+        "mean_diff"
+    ] == pytest.approx(-0.25)
 
 
 # ----------------------------------------------------------------------------- curves
@@ -444,7 +453,12 @@ def test_write_report_writes_every_file(tmp_path):
                 combo = {"radio.range": rng, "radio.loss": loss}
                 t90 = np.nan if (rng == 10 and r == 0) else 30.0 + r - rng / 10 + 10 * loss
                 rows.append(
-                    run_row(combo, r, time_to_coverage_90=t90, distance_travelled=0.8 + rng / 100 - loss / 10)
+                    run_row(
+                        combo,
+                        r,
+                        time_to_coverage_90=t90,
+                        distance_travelled=0.8 + rng / 100 - loss / 10,
+                    )
                 )
                 ts.append(series(rows[-1]["run_id"], 100.0, lambda t, k=rng: min(1.0, t / k / 8)))
     rows.append(run_row({"radio.range": 20, "radio.loss": 0.5}, 3, status="error"))

@@ -8,10 +8,10 @@ import numpy as np
 import pandas as pd
 import pytest
 from scipy import stats as sps
+from test_report import make_dir, pick, run_row
 
 from des_swarm.study import report
 from des_swarm.study import stats as st
-from test_report import make_dir, pick, run_row
 
 
 def test_kaplan_meier_median_by_hand():
@@ -141,9 +141,7 @@ def test_best_is_claimed_on_three_equal_runs(tmp_path):
         for rng in (10, 20)
         for r in range(3)
     ]
-    d = make_dir(
-        tmp_path / "s", {"radio.range": [10, 20]}, rows, metrics=["distance_travelled"]
-    )
+    d = make_dir(tmp_path / "s", {"radio.range": [10, 20]}, rows, metrics=["distance_travelled"])
     with pytest.warns(UserWarning, match="timeseries.csv"):
         report.write_report(d)
     assert "best (lowest) mean at **radio.range=10**" in (d / "summary.md").read_text()
