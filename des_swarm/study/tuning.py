@@ -35,7 +35,9 @@ cache and continues where it stopped.
 
 Held-out evaluation: the best configuration of each profile and the
 defaults are run on ``holdout_replications`` seeds the search never saw;
-the report gives their paired difference with a 95 % confidence interval.
+the report gives their paired difference, with Holm-adjusted intervals and
+p-values over the profiles compared (it says how many), and marks with
+**≥** a held-out mean that includes runs censored at t_max.
 """
 
 from __future__ import annotations
@@ -48,6 +50,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import matplotlib as mpl
 import numpy as np
 import pandas as pd
 import tomli_w
@@ -58,6 +61,7 @@ from ..config import Config, ConfigError
 from ..provenance import MODEL_VERSION, provenance
 from ..results.output import atomic_write
 from . import experiment
+from . import stats as st
 from .experiment import RunSpec, run_id
 from .sweep import SWEEP_DEFAULTS, Store, execute_all
 
@@ -287,8 +291,8 @@ def run_value(record: dict[str, Any], objective: str, t_max: float) -> tuple[flo
     if objective == "coverage_auc":
         return float(record["auc"]), False
     if objective.startswith("time_to_"):
-        v = s[objective]
-        return (t_max, True) if v is None else (float(v), False)
+        times, censored = st.censor([s[objective]], [t_max])
+        return float(times[0]), bool(censored[0])
     return float(s[objective]), False
 
 
@@ -450,36 +454,64 @@ def _plain(x: Any) -> Any:
 
 
 def _holdout(tuning: Tuning, ev: Evaluator, frame: pd.DataFrame) -> pd.DataFrame:
-    """Best vs defaults on the held-out seeds, paired by seed."""
-    from .report import t_interval
+    """Best vs defaults on the held-out seeds, paired by seed; Holm over the profiles.
 
+    One comparison per profile whose search found settings other than the
+    defaults. Each gets a paired t-test and its Holm-adjusted p-value, and its
+    interval is drawn at the confidence level Holm tests it at (the smallest
+    p-value at 1 - 0.05 / m, the next at 1 - 0.05 / (m - 1), ...), so an
+    interval that excludes 0 agrees with Holm's decision up to where the
+    step-down stops (``holm_significant``).
+    """
     seeds = range(tuning.holdout_seed, tuning.holdout_seed + tuning.holdout_replications)
-    rows = []
+    rows, diffs = [], []
     for label, profile in tuning.profiles:
         best = best_params(tuning, frame, label)
         base_vals, best_vals = ev.values([(profile, {}, seeds), (profile, best, seeds)])
         diff = [b[0] - a[0] for a, b in zip(base_vals, best_vals, strict=True)]
-        n, mean, sd, lo, hi = t_interval(diff)
+        diffs.append(diff if best else None)
         rows.append(
             {
                 "profile": label,
                 "best": "defaults"
                 if not best
                 else ", ".join(f"{k.removeprefix('recalc.')}={_short(v)}" for k, v in best.items()),
-                "n": n,
+                "n": len(diff),
                 "defaults_mean": float(np.mean([a[0] for a in base_vals])),
                 "best_mean": float(np.mean([b[0] for b in best_vals])),
-                "difference": mean,
-                "ci_low": lo,
-                "ci_high": hi,
                 "censored_defaults": sum(a[1] for a in base_vals),
                 "censored_best": sum(b[1] for b in best_vals),
             }
         )
+    compared = [i for i, d in enumerate(diffs) if d is not None]
+    p = [st.paired_t_p(diffs[i]) for i in compared]
+    holm = st.holm(p)
+    for row, d in zip(rows, diffs, strict=True):
+        _, mean, _, lo95, hi95 = st.t_interval(d if d is not None else [0.0] * row["n"])
+        row |= {"difference": mean, "ci_low": lo95, "ci_high": hi95}
+        row |= dict.fromkeys(("p", "p_holm", "holm_level", "holm_ci_low", "holm_ci_high"), math.nan)
+        row["holm_significant"] = False
+        row["comparisons"] = len(compared)
+    for k, i in enumerate(compared):
+        level = float(holm["confidence"][k])
+        _, _, _, lo, hi = st.t_interval(diffs[i], confidence=level)
+        rows[i] |= {
+            "p": p[k],
+            "p_holm": float(holm["adjusted"][k]),
+            "holm_level": level,
+            "holm_ci_low": lo,
+            "holm_ci_high": hi,
+            "holm_significant": bool(holm["reject"][k]),
+        }
     return pd.DataFrame(rows)
 
 
 # -- report -------------------------------------------------------------------------------------
+
+
+def _ge(censored: int) -> str:
+    """``≥ `` before a mean that includes runs censored at t_max."""
+    return "≥ " if censored else ""
 
 
 def write_tuning_report(tuning: Tuning, out: Path, frame: pd.DataFrame, held: pd.DataFrame) -> None:
@@ -502,28 +534,47 @@ def write_tuning_report(tuning: Tuning, out: Path, frame: pd.DataFrame, held: pd
         "",
         "## Held-out comparison: best vs the paper's defaults (paired by seed)",
         "",
-        "| profile | best settings | defaults | best | difference (95 % CI) | censored d/b |",
-        "|---|---|---|---|---|---|",
+        f"{int(held['comparisons'].iloc[0]) if len(held) else 0} comparison(s): one per "
+        "profile whose search found settings other than the defaults. Intervals are "
+        "Holm-adjusted: the comparison with the k-th smallest paired-t p-value of m gets a "
+        "1 - 0.05 / (m - k + 1) interval (the level Holm tests it at); *p (Holm)* is the "
+        "Holm-adjusted p-value. **≥** marks a mean with runs censored at t_max (the mean "
+        "restricted to t_max; the true mean is at least this).",
+        "",
+        "| profile | best settings | defaults | best | difference [Holm CI] | p (Holm) "
+        "| censored d/b |",
+        "|---|---|---|---|---|---|---|",
     ]
     for _, r in held.iterrows():
+        if r.best == "defaults":
+            diff, p = "—", "—"
+        else:
+            diff = (
+                f"{r.difference:+.2f} [{r.holm_ci_low:+.2f}, {r.holm_ci_high:+.2f}] "
+                f"({100 * r.holm_level:.1f} %)"
+            )
+            p = "n/a" if math.isnan(r.p_holm) else f"{r.p_holm:.3g}"
         lines.append(
-            f"| {r.profile} | {r.best} | {r.defaults_mean:.2f} | {r.best_mean:.2f} | "
-            f"{r.difference:+.2f} [{r.ci_low:+.2f}, {r.ci_high:+.2f}] | "
+            f"| {r.profile} | {r.best} | {_ge(r.censored_defaults)}{r.defaults_mean:.2f} | "
+            f"{_ge(r.censored_best)}{r.best_mean:.2f} | {diff} | {p} | "
             f"{r.censored_defaults}/{r.censored_best} |"
         )
     lines += ["", "## What the held-out runs say", ""]
     for _, r in held.iterrows():
-        better = (r.ci_high < 0) if OBJECTIVES[tuning.objective] == "minimize" else (r.ci_low > 0)
-        worse = (r.ci_low > 0) if OBJECTIVES[tuning.objective] == "minimize" else (r.ci_high < 0)
+        minimize = OBJECTIVES[tuning.objective] == "minimize"
+        lower = r.holm_significant and r.difference < 0
+        higher = r.holm_significant and r.difference > 0
+        better, worse = (lower, higher) if minimize else (higher, lower)
         if r.best == "defaults":
             verdict = "no trial beat the defaults on the search seeds: the defaults stand."
         elif better:
-            verdict = "the tuned settings are better on unseen seeds (the CI excludes 0)."
+            verdict = "the tuned settings are better on unseen seeds (Holm-adjusted)."
         elif worse:
             verdict = "the tuned settings are worse on unseen seeds: the search overfitted."
         else:
             verdict = (
-                "no significant difference on unseen seeds (the CI includes 0): a null result."
+                "no significant difference on unseen seeds after the Holm adjustment: "
+                "a null result."
             )
         lines.append(f"- **{r.profile}**: {verdict}")
     lines += ["", "## Sensitivity (search trials)", ""]
@@ -540,31 +591,29 @@ def write_tuning_report(tuning: Tuning, out: Path, frame: pd.DataFrame, held: pd
 
 
 def _sensitivity_plots(tuning: Tuning, out: Path, frame: pd.DataFrame) -> list[Path]:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from ..viz.style import GRID_STYLE, new_figure, save_png
 
     paths = []
     (out / "plots").mkdir(exist_ok=True)
+    unit = " (s)" if tuning.objective.startswith("time_") else ""
     for label, _ in tuning.profiles:
         rows = frame[frame.profile == label]
         trials = rows[rows.trial != "defaults"]
         default = rows[rows.trial == "defaults"].objective.iloc[0]
         n = len(tuning.space)
-        fig, axes = plt.subplots(1, n, figsize=(3.0 * n, 3.2), dpi=100, squeeze=False, sharey=True)
-        for ax, p in zip(axes[0], tuning.space, strict=True):
-            x = trials[p.key].astype(float) if p.choices is None else trials[p.key].astype(str)
-            ax.scatter(x, trials.objective, s=18, color="black", marker="o", label="trials")
-            ax.axhline(default, color="grey", ls="--", lw=1, label="defaults")
-            ax.set_xlabel(p.key.replace("recalc.", ""), fontsize=9)
-            ax.tick_params(labelsize=8)
-        axes[0][0].set_ylabel(tuning.objective + (" (s)" if "time" in tuning.objective else ""))
-        axes[0][0].legend(fontsize=8)
-        fig.suptitle(f"sensitivity: {label}", fontsize=10)
-        fig.tight_layout()
+        with mpl.rc_context(GRID_STYLE):
+            fig = new_figure(3.0 * n, 3.2, dpi=100, layout="constrained")
+            axes = fig.subplots(1, n, squeeze=False, sharey=True)
+            for ax, p in zip(axes[0], tuning.space, strict=True):
+                x = trials[p.key].astype(float) if p.choices is None else trials[p.key].astype(str)
+                ax.scatter(x, trials.objective, s=18, color="black", marker="o", label="trials")
+                ax.axhline(default, color="grey", ls="--", lw=1, label="defaults")
+                ax.set_xlabel(p.key.replace("recalc.", ""), fontsize=9)
+                ax.tick_params(labelsize=8)
+            axes[0][0].set_ylabel(tuning.objective + unit)
+            axes[0][0].legend(fontsize=8)
+            fig.suptitle(f"sensitivity: {label}", fontsize=10)
         path = out / "plots" / f"sensitivity_{label.replace(' ', '_')}.png"
-        atomic_write(path, lambda f, fig=fig: fig.savefig(f, format="png"), binary=True)
-        plt.close(fig)
+        atomic_write(path, lambda f, fig=fig: save_png(fig, f), binary=True)
         paths.append(path)
     return paths

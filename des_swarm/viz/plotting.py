@@ -26,16 +26,30 @@ import matplotlib as mpl
 import numpy as np
 import pandas as pd
 from matplotlib import patheffects
-from matplotlib.backends.backend_agg import FigureCanvasAgg
-from matplotlib.colors import ListedColormap
+from matplotlib.cm import ScalarMappable
+from matplotlib.collections import LineCollection, PolyCollection
+from matplotlib.colors import ListedColormap, Normalize
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Circle as CirclePatch
 from matplotlib.patches import Patch
 from matplotlib.patches import Polygon as PolygonPatch
+from matplotlib.ticker import MaxNLocator
 
 from ..config import Config
 from ..results.reader import RunData, RunLike, as_run, load_run
+from .style import (
+    AGENT_ORDER,
+    KEY_LIMIT,
+    LINESTYLES,
+    MARKERS,
+    PALETTE,
+    STYLE,
+    TEAM_CMAP,
+    agent_colours,
+    agent_style,
+    new_figure,
+)
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
@@ -51,10 +65,9 @@ CELL_HANDLES = [
     Patch(fc=MAP_COLOURS[1], ec="black", lw=0.5, label="unidentified"),
     Patch(fc=MAP_COLOURS[0], ec="black", lw=0.5, label="occupied"),
 ]
-# Okabe-Ito (colour-blind safe), most visible on yellow and dark blue first.
-AGENT_COLOURS = ("#D55E00", "#009E73", "#000000", "#0072B2", "#CC79A7", "#E69F00", "#56B4E9")
-AGENT_LINESTYLES = ("-", "--", ":", "-.", (0, (5, 1, 1, 1)), (0, (1, 1)))
-AGENT_MARKERS = ("o", "s", "^", "D", "v", "P", "X", "*")
+AGENT_COLOURS = tuple(PALETTE[i] for i in AGENT_ORDER)
+AGENT_LINESTYLES = LINESTYLES
+AGENT_MARKERS = MARKERS
 HALO = [patheffects.Stroke(linewidth=2.8, foreground="white"), patheffects.Normal()]
 TEAM_COLOUR = "#000000"
 
@@ -71,37 +84,11 @@ REASON_STYLES = {
 OTHER_REASON = {"color": "#999999", "hatch": "oo"}
 DISCONNECTED = "#555555"
 
-STYLE = {
-    "font.size": 11,
-    "axes.titlesize": 12,
-    "axes.labelsize": 11,
-    "legend.fontsize": 9,
-    "xtick.labelsize": 10,
-    "ytick.labelsize": 10,
-    "hatch.linewidth": 0.6,
-}
-
 FIGURES = ("map.png", "snapshots.png", "coverage.png", "comm_timeline.png")
 """What :func:`plot_run` writes (``snapshots.png`` only if the run kept snapshots)."""
 
 
 # -- drawing blocks ---------------------------------------------------------------------------
-
-
-def new_figure(width: float, height: float, dpi: int = 110, **kwargs: Any) -> Figure:
-    """A figure on its own Agg canvas (no pyplot state)."""
-    fig = Figure(figsize=(width, height), dpi=dpi, **kwargs)
-    FigureCanvasAgg(fig)
-    return fig
-
-
-def agent_style(i: int) -> dict[str, Any]:
-    """Colour, line style and marker of agent ``i`` (distinct in colour and in greyscale)."""
-    return {
-        "color": AGENT_COLOURS[i % len(AGENT_COLOURS)],
-        "linestyle": AGENT_LINESTYLES[i % len(AGENT_LINESTYLES)],
-        "marker": AGENT_MARKERS[i % len(AGENT_MARKERS)],
-    }
 
 
 def triangle(p: np.ndarray, heading: np.ndarray, size: float = 2.5) -> np.ndarray:
@@ -151,34 +138,69 @@ def draw_map(ax: Axes, m: np.ndarray, cfg: Config) -> AxesImage:
     return im
 
 
-def draw_agents(ax: Axes, track_p: np.ndarray, upto: int | None = None, size: float = 2.5) -> None:
+def draw_agents(ax: Axes, track_p: np.ndarray, upto: int | None = None, size: float = 2.5) -> Any:
     """Trajectories and agents as oriented white triangles (the paper's Figs. 6-7).
 
-    Each track has its agent's colour and line style over a white halo; a
-    small open marker shows where it started.
+    Each track has its agent's colour (:func:`des_swarm.viz.style.agent_colours`:
+    the palette with a line style each up to :data:`KEY_LIMIT` agents, a colour
+    map beyond) over a white halo; a small open marker shows where it
+    started. Drawn as three collections whatever the team's size, so 100
+    agents cost about what 3 do.
+
+    Returns:
+        The tracks' :class:`~matplotlib.collections.LineCollection` (for a colour bar).
     """
     upto = len(track_p) if upto is None else upto
     if upto == 0:
-        return
-    for i in range(track_p.shape[1]):
-        path = track_p[:upto, i]
-        st = agent_style(i)
-        ax.plot(
-            path[:, 0],
-            path[:, 1],
-            color=st["color"],
-            linestyle=st["linestyle"],
-            lw=1.5,
-            label=f"agent {i}",
-            path_effects=HALO,
-        )
-        ax.plot(*path[0], marker=st["marker"], ms=5, mfc="white", mec=st["color"], mew=1.2)
-        heading = path[-1] - path[-2] if len(path) > 1 else np.array([1.0, 0.0])
-        ax.add_patch(
-            PolygonPatch(
-                triangle(path[-1], heading, size), closed=True, fc="white", ec="black", lw=0.7
-            )
-        )
+        return None
+    path = track_p[:upto]
+    n = path.shape[1]
+    colours = agent_colours(n)
+    small = n <= KEY_LIMIT
+    segments = [path[:, i] for i in range(n)]
+    width = 1.5 if n <= 20 else 0.9
+    ax.add_collection(LineCollection(segments, colors="white", linewidths=width + 1.3, zorder=3))
+    tracks = LineCollection(
+        segments,
+        colors=colours,
+        linewidths=width,
+        linestyles=[agent_style(i)["linestyle"] for i in range(n)] if small else "solid",
+        zorder=4,
+    )
+    ax.add_collection(tracks)
+    ax.scatter(
+        path[0, :, 0],
+        path[0, :, 1],
+        s=22 if small else 8,
+        facecolors="white",
+        edgecolors=colours,
+        linewidths=1.0,
+        zorder=5,
+    )
+    heading = path[-1] - path[-2] if len(path) > 1 else np.tile([1.0, 0.0], (n, 1))
+    tri = [triangle(path[-1, i], heading[i], size if n <= 20 else 0.7 * size) for i in range(n)]
+    ax.add_collection(
+        PolyCollection(tri, facecolors="white", edgecolors="black", linewidths=0.6, zorder=6)
+    )
+    return tracks
+
+
+def _agent_key(fig: Figure, ax: Axes, n: int, tracks: Any) -> list[Line2D]:
+    """The agents' key: legend handles for a small team, a colour bar for a large one."""
+    if n <= KEY_LIMIT or tracks is None:
+        return _agent_handles(n)
+    mappable = ScalarMappable(norm=Normalize(-0.5, n - 0.5), cmap=TEAM_CMAP)
+    bar = fig.colorbar(mappable, ax=ax, fraction=0.04, pad=0.02)
+    bar.set_label(f"agent (0-{n - 1}): track colour")
+    bar.locator = MaxNLocator(integer=True)
+    bar.update_ticks()
+    return []
+
+
+def _now_handle() -> Line2D:
+    return Line2D(
+        [], [], marker=(3, 0, -90), ls="none", mfc="white", mec="black", ms=9, label="agent now"
+    )
 
 
 def snapshot_times(maps: dict[str, np.ndarray]) -> list[float]:
@@ -199,18 +221,20 @@ def plot_snapshots(result: RunLike, file: IO[bytes] | str | Path) -> None:
     times = snapshot_times(result.maps)
     if not times:
         raise ValueError("the run kept no snapshots; allowed: a run with --snapshots T1,T2,...")
+    n = result.track_p.shape[1]
     with mpl.rc_context(STYLE):
-        fig = new_figure(4.2 * len(times), 4.9)
+        fig = new_figure(4.2 * len(times) + (0.8 if n > KEY_LIMIT else 0), 4.9)
         axes = fig.subplots(1, len(times), squeeze=False)[0]
+        tracks = None
         for ax, t in zip(axes, times, strict=True):
             draw_map(ax, result.maps[f"team_t{t:g}"], cfg)
             upto = int(np.searchsorted(result.track_t, t, side="right"))
-            draw_agents(ax, result.track_p, upto=upto)
-            known = 100 * float(np.mean(result.maps[f"team_t{t:g}"] != 0))
-            ax.set_title(f"t = {t:g} s: coverage {known:.1f} %", fontsize=11)
-        handles = CELL_HANDLES + _agent_handles(result.track_p.shape[1])
-        fig.legend(handles=handles, loc="lower center", ncol=len(handles), fontsize=9)
-        fig.tight_layout(rect=(0, 0.07, 1, 1))
+            tracks = draw_agents(ax, result.track_p, upto=upto) or tracks
+            known = float(np.mean(result.maps[f"team_t{t:g}"] != 0))
+            ax.set_title(f"t = {t:g} s: coverage {known:.3f}", fontsize=11)
+        handles = CELL_HANDLES + _agent_key(fig, list(axes), n, tracks) + [_now_handle()]
+        fig.legend(handles=handles, loc="lower center", ncol=min(len(handles), 7), fontsize=9)
+        fig.tight_layout(rect=(0, 0.07 if len(handles) <= 7 else 0.12, 1, 1))
         _save(fig, file)
 
 
@@ -221,7 +245,7 @@ def _agent_handles(n: int) -> list[Line2D]:
             [],
             color=agent_style(i)["color"],
             linestyle=agent_style(i)["linestyle"],
-            marker=agent_style(i)["marker"],
+            marker="o",
             mfc="white",
             lw=1.3,
             label=f"agent {i}",
@@ -230,43 +254,66 @@ def _agent_handles(n: int) -> list[Line2D]:
     ]
 
 
-def plot_map(result: RunLike, file: IO[bytes] | str | Path) -> None:
-    """map.png: the team's merged final map with tracks (Figs. 6-7 style), and each agent's map."""
+AGENT_PANELS_UP_TO = 6
+"""map.png draws each agent's own map beside the team map up to this many agents."""
+
+
+def plot_map(
+    result: RunLike, file: IO[bytes] | str | Path, agent_panels: bool | None = None
+) -> None:
+    """map.png: the team's merged final map with tracks (Figs. 6-7 style), and each agent's map.
+
+    Args:
+        result: The run.
+        file: Where to write the PNG.
+        agent_panels: Draw each agent's own map M_i beside the team map; default:
+            only for teams of up to :data:`AGENT_PANELS_UP_TO` agents.
+
+    The agents' key is a legend for up to :data:`KEY_LIMIT` agents and a
+    colour bar (agent index) beyond, so the figure keeps its size for 100 agents.
+    """
     cfg = result.config
     n = result.track_p.shape[1]
-    cols = 2 if n > 1 else 1
+    panels = n <= AGENT_PANELS_UP_TO if agent_panels is None else bool(agent_panels)
+    cols = (2 if n > 1 else 1) if n <= 12 else int(np.ceil(np.sqrt(n)))
     rows = max(2, -(-n // cols))
     with mpl.rc_context(STYLE):
-        fig = new_figure(7.5 + 2.4 * cols, 7.0)
-        grid = fig.add_gridspec(rows, 2 + cols, width_ratios=[1.7, 1.7] + [1] * cols)
-        ax = fig.add_subplot(grid[:, :2])
+        if panels:
+            side = 2.4 * cols if n <= 12 else 7.0
+            fig = new_figure(7.5 + side, 7.0)
+            grid = fig.add_gridspec(rows, 2 + cols, width_ratios=[1.7 * cols / 2] * 2 + [1] * cols)
+            ax = fig.add_subplot(grid[:, :2])
+        else:
+            fig = new_figure(7.8 if n > KEY_LIMIT else 7.0, 7.4)
+            ax = fig.add_subplot()
         draw_map(ax, result.maps["team"], cfg)
-        draw_agents(ax, result.track_p)
+        tracks = draw_agents(ax, result.track_p)
         s = result.summary
         ax.set_title(
-            f"team map at t = {s['sim_time']:.1f} s: coverage {100 * s['coverage']:.1f} %",
+            f"team map at t = {s['sim_time']:.1f} s: coverage {s['coverage']:.3f}, {n} agents",
             fontsize=12,
         )
-        for i in range(n):
-            sub = fig.add_subplot(grid[i // cols, 2 + i % cols])
-            draw_map(sub, result.maps[f"agent_{i}"], cfg)
-            own = 100 * float(np.mean(result.maps[f"agent_{i}"] != 0))
-            sub.set_title(f"M_{i} (agent {i}): {own:.0f} %", fontsize=9)
-            sub.tick_params(labelsize=7)
-            sub.set_xlabel("")
-            sub.set_ylabel("")
-        handles = CELL_HANDLES + _agent_handles(n)
-        handles.append(
-            Line2D([], [], marker=(3, 0, -90), ls="none", mfc="white", mec="black", ms=9)
-        )
-        handles[-1].set_label("agent now")
-        fig.legend(handles=handles, loc="lower center", ncol=len(handles), fontsize=9)
-        fig.tight_layout(rect=(0, 0.06, 1, 1))
+        if panels:
+            for i in range(n):
+                sub = fig.add_subplot(grid[i // cols, 2 + i % cols])
+                draw_map(sub, result.maps[f"agent_{i}"], cfg)
+                own = float(np.mean(result.maps[f"agent_{i}"] != 0))
+                sub.set_title(f"M_{i}: {own:.2f}", fontsize=9 if n <= 12 else 6)
+                sub.tick_params(labelsize=7, **({} if n <= 12 else {"labelbottom": False}))
+                if n > 12:
+                    sub.tick_params(labelleft=False)
+                sub.set_xlabel("")
+                sub.set_ylabel("")
+        handles = CELL_HANDLES + _agent_key(fig, ax, n, tracks) + [_now_handle()]
+        ncol = min(len(handles), 4 if n <= 4 else 5)
+        fig.legend(handles=handles, loc="lower center", ncol=ncol, fontsize=9)
+        rows_of_key = -(-len(handles) // ncol)
+        fig.tight_layout(rect=(0, 0.035 * rows_of_key, 1, 1))
         _save(fig, file, bbox_inches="tight")
 
 
 def _event_lines(ax: Axes, events: pd.DataFrame, kinds: tuple[str, ...] = ("recognised",)) -> None:
-    """Dotted vertical lines at the chosen events, labelled in the band above 100 %.
+    """Dotted vertical lines at the chosen events, labelled in the band above coverage 1.
 
     Successive labels alternate between two heights so that close events do not collide.
     """
@@ -276,11 +323,11 @@ def _event_lines(ax: Axes, events: pd.DataFrame, kinds: tuple[str, ...] = ("reco
     x_max = ax.get_xlim()[1]
     for k, (_, e) in enumerate(sel.iterrows()):
         late = e["t"] > 0.6 * x_max  # label on the line's left, inside the axes
-        ax.plot([e["t"], e["t"]], [0, 101], color="#444444", ls=":", lw=1.0)
+        ax.plot([e["t"], e["t"]], [0, 1.01], color="#444444", ls=":", lw=1.0)
         shape = str(e.get("detail", "")).split(" ")[0] or str(e["kind"])
         ax.text(
             e["t"],
-            113.5 if k % 2 == 0 else 107.5,
+            1.135 if k % 2 == 0 else 1.075,
             f" {shape} recognised (agent {int(e['agent'])}) ",
             va="top",
             ha="right" if late else "left",
@@ -290,7 +337,12 @@ def _event_lines(ax: Axes, events: pd.DataFrame, kinds: tuple[str, ...] = ("reco
 
 
 def plot_coverage(run: RunData | Result, file: IO[bytes] | str | Path) -> None:
-    """coverage.png: the team's coverage (union of maps) and each agent's own map over time."""
+    """coverage.png: the team's coverage (union of maps) and each agent's own map over time.
+
+    Coverage is a fraction of the area's cells (0-1), as in every table. Up to
+    :data:`KEY_LIMIT` agents each own map is a line; beyond, their median and
+    the band from the least to the most informed agent.
+    """
     run = as_run(run)
     ts = run.timeseries
     with mpl.rc_context(STYLE):
@@ -299,39 +351,44 @@ def plot_coverage(run: RunData | Result, file: IO[bytes] | str | Path) -> None:
         if len(ts):
             t = ts["t"].to_numpy(float)
             every = max(1, len(t) // 10)
-            ax.plot(
-                t, 100 * ts["coverage"], color=TEAM_COLOUR, lw=2.4, label="team (union of maps)"
-            )
+            ax.plot(t, ts["coverage"], color=TEAM_COLOUR, lw=2.4, label="team (union of maps)")
             if "accessible_coverage" in ts:
                 ax.plot(
                     t,
-                    100 * ts["accessible_coverage"],
+                    ts["accessible_coverage"],
                     color="#666666",
                     lw=1.6,
                     ls=(0, (6, 2)),
                     label="team, cells outside obstacles",
                 )
-            for i in range(run.n):
-                col = f"coverage_{i}"
-                if col not in ts:
-                    continue
-                st = agent_style(i)
-                ax.plot(
-                    t,
-                    100 * ts[col],
-                    lw=1.4,
-                    ms=5,
-                    mfc="white",
-                    markevery=((i * every) // max(run.n, 1), every),
-                    label=f"agent {i}'s own map",
-                    **st,
-                )
+            own = [f"coverage_{i}" for i in range(run.n) if f"coverage_{i}" in ts]
+            if len(own) > KEY_LIMIT:
+                m = ts[own].to_numpy(float)
+                colour = PALETTE[0]
+                ax.fill_between(
+                    t, m.min(axis=1), m.max(axis=1), color=colour, alpha=0.2, lw=0,
+                    label=f"agents' own maps: least to most informed ({len(own)} agents)",
+                )  # fmt: skip
+                ax.plot(t, np.median(m, axis=1), color=colour, lw=1.6, label="agents' median")
+            else:
+                for col in own:
+                    i = int(col.removeprefix("coverage_"))
+                    ax.plot(
+                        t,
+                        ts[col],
+                        lw=1.4,
+                        ms=5,
+                        mfc="white",
+                        markevery=((i * every) // max(run.n, 1), every),
+                        label=f"agent {i}'s own map",
+                        **agent_style(i),
+                    )
             ax.set_xlim(0, max(float(t[-1]), 1e-9))
             _event_lines(ax, run.events)
-        ax.set_ylim(0, 115)  # the band above 100 % holds the event labels
-        ax.set_yticks(np.arange(0, 101, 20))
+        ax.set_ylim(0, 1.15)  # the band above 1 holds the event labels
+        ax.set_yticks(np.linspace(0, 1, 6))
         ax.set_xlabel("time (s)")
-        ax.set_ylabel("coverage (% of the area's cells)")
+        ax.set_ylabel("coverage (fraction of the area's cells)")
         ax.set_title("Coverage: identified or occupied cells")
         ax.grid(True, alpha=0.3)
         ax.legend(loc="lower right", framealpha=0.9)
@@ -403,7 +460,9 @@ def plot_comm_timeline(
 
     One panel per sending agent: stacked bars of its receptions (one per
     message and addressed receiver) delivered and dropped by reason (colour
-    and hatch), and a line for the messages it handed to its radio. Grey
+    and hatch), and a line for the messages it handed to its radio. Past
+    :data:`KEY_LIMIT` agents: one panel of the team's totals, and a heat map
+    of the messages each agent sent per bin. Grey
     shading: the team's radio graph was not connected (if the time series
     has ``connected``). Without ``messages.csv`` (``metrics.log_messages =
     false``) the team's totals from ``timeseries.csv`` are shown instead.
@@ -418,15 +477,37 @@ def plot_comm_timeline(
         c = message_counts(run.messages, run.n, t_end, bin_s)
         edges = c["edges"]
         spans = _disconnected_spans(run.timeseries)
-        fig = new_figure(9.0, 1.2 + 2.1 * run.n, layout="constrained")
-        axes = fig.subplots(run.n, 1, sharex=True, squeeze=False)[:, 0]
         reasons = sorted(c["dropped"])
-        for i, ax in enumerate(axes):
+        team = run.n > KEY_LIMIT  # one panel for the team, and a heat map of who sent
+        if team:
+            panels = [
+                (
+                    f"team ({run.n})",
+                    c["delivered"].sum(axis=0),
+                    {r: c["dropped"][r].sum(axis=0) for r in reasons},
+                    c["sent"].sum(axis=0),
+                )
+            ]
+            fig = new_figure(9.0, 7.0, layout="constrained")
+            axes = list(fig.subplots(2, 1, sharex=True, height_ratios=[1, 1.2]))
+        else:
+            panels = [
+                (
+                    f"agent {i}",
+                    c["delivered"][i],
+                    {r: c["dropped"][r][i] for r in reasons},
+                    c["sent"][i],
+                )
+                for i in range(run.n)
+            ]
+            fig = new_figure(9.0, 1.2 + 2.1 * run.n, layout="constrained")
+            axes = list(fig.subplots(run.n, 1, sharex=True, squeeze=False)[:, 0])
+        for i, (name, delivered, dropped, sent) in enumerate(panels):
+            ax = axes[i]
             base = np.zeros(len(edges) - 1)
-            layers = [("delivered", c["delivered"][i], DELIVERED_STYLE)]
+            layers = [("delivered", delivered, DELIVERED_STYLE)]
             layers += [
-                (f"dropped: {r}", c["dropped"][r][i], REASON_STYLES.get(r, OTHER_REASON))
-                for r in reasons
+                (f"dropped: {r}", dropped[r], REASON_STYLES.get(r, OTHER_REASON)) for r in reasons
             ]
             for label, values, st in layers:
                 ax.stairs(
@@ -443,7 +524,7 @@ def plot_comm_timeline(
                 )
                 base = base + values
             ax.stairs(
-                c["sent"][i],
+                sent,
                 edges,
                 color="black",
                 lw=1.4,
@@ -451,13 +532,25 @@ def plot_comm_timeline(
                 label="messages sent" if i == 0 else None,
                 zorder=3,
             )
-            ax.set_ylabel(f"agent {i}\nper {bin_s:g} s")
+            ax.set_ylabel(f"{name}\nper {bin_s:g} s")
             ax.grid(True, axis="y", alpha=0.3)
             ax.set_xlim(0, edges[-1])
-            top = 1.18 * max(float(base.max()), float(c["sent"][i].max()), 1.0)
+            top = 1.18 * max(float(base.max()), float(sent.max()), 1.0)
             ax.set_ylim(0, top)
             for a, b in spans:  # a strip along the top: the team's radio graph was split
                 ax.axvspan(a, b, ymin=0.9, ymax=1.0, color=DISCONNECTED, lw=0, zorder=1)
+        if team:
+            heat = axes[1].imshow(
+                c["sent"],
+                aspect="auto",
+                origin="lower",
+                extent=(edges[0], edges[-1], -0.5, run.n - 0.5),
+                cmap="Greys",
+                interpolation="nearest",
+            )
+            axes[1].set_ylabel("sending agent")
+            axes[1].yaxis.set_major_locator(MaxNLocator(integer=True))
+            fig.colorbar(heat, ax=axes[1], label=f"messages sent per {bin_s:g} s")
         axes[-1].set_xlabel("time (s)")
         axes[0].set_title(
             "Radio traffic by sender: receptions (message x receiver) delivered or dropped"

@@ -1,10 +1,7 @@
 """Figures for a sweep report, drawn with matplotlib's Agg canvas (no pyplot, no GUI).
 
-Figures are built on :class:`matplotlib.figure.Figure` with an Agg canvas, so
-they never touch pyplot's global state and work headless and in notebooks
-(a notebook displays a returned ``Figure``). Each line gets a colour from the
-Okabe-Ito palette (colour-blind safe) *and* a line style and marker, so lines
-stay distinguishable in greyscale.
+Figures come from the one style (:mod:`des_swarm.viz.style`): an Agg canvas,
+no pyplot state, the Okabe-Ito palette *and* a line style and marker per line.
 """
 
 from __future__ import annotations
@@ -12,48 +9,34 @@ from __future__ import annotations
 import io
 import math
 from collections.abc import Mapping, Sequence
-from itertools import cycle
 from typing import Any
 
 import matplotlib as mpl
 import numpy as np
 import pandas as pd
-from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
-from .plotting import STYLE as RUN_STYLE
+from .style import GRID_STYLE, PALETTE, new_figure, series_styles
+from .style import save_png as _save_png
 
-COLOURS = ("#0072B2", "#D55E00", "#009E73", "#CC79A7", "#E69F00", "#56B4E9", "#000000")
-LINESTYLES = ("-", "--", ":", "-.", (0, (5, 1, 1, 1, 1, 1)), (0, (1, 1)))
-MARKERS = ("o", "s", "^", "D", "v", "P", "X", "*")
-
-STYLE = {**RUN_STYLE, "axes.grid": True, "grid.alpha": 0.3}
-"""The run figures' style (des_swarm.viz.plotting), with a light grid for the sweep plots."""
+COLOURS = PALETTE
+STYLE = GRID_STYLE
+"""The one style (des_swarm.viz.style), with a light grid for the sweep plots."""
 
 
 def styles(n: int) -> list[dict[str, Any]]:
-    """``n`` distinct (colour, line style, marker) combinations.
-
-    The three cycles have coprime lengths (7, 6, 8), so the first 168
-    combinations are all distinct even when two lines share a colour in grey.
-    """
-    return [
-        {"color": c, "linestyle": ls, "marker": m}
-        for c, ls, m, _ in zip(cycle(COLOURS), cycle(LINESTYLES), cycle(MARKERS), range(n))
-    ]
+    """``n`` distinct (colour, line style, marker) combinations (:func:`style.series_styles`)."""
+    return series_styles(n)
 
 
 def _figure(width: float = 7.5, height: float = 4.8) -> Figure:
-    fig = Figure(figsize=(width, height), layout="constrained", dpi=100)
-    FigureCanvasAgg(fig)
-    return fig
+    return new_figure(width, height, dpi=100, layout="constrained")
 
 
 def save_png(fig: Figure, file: io.IOBase | Any, dpi: int = 150) -> None:
     """Write ``fig`` as PNG to a binary file object or path."""
-    with mpl.rc_context(STYLE):
-        fig.savefig(file, format="png", dpi=dpi)
+    _save_png(fig, file, dpi=dpi)
 
 
 def _legend(fig: Figure, ax: Any, n: int, title: str | None = None) -> None:
