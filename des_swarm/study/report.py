@@ -1130,6 +1130,19 @@ def _levels_in_order(sweep: Sweep, factor: str, values: Iterable[Any]) -> list[A
     return out + [v for k, v in present.items() if k not in known]
 
 
+def _bounds(sweep: Sweep, metric: str) -> tuple[float | None, float | None]:
+    """The feasible range of a metric, for clipping intervals in figures."""
+    if is_bounded(metric):
+        return 0.0, 1.0
+    if is_time_metric(metric):
+        t_max = pd.to_numeric(sweep.runs.get("t_max"), errors="coerce")
+        top = float(t_max.max()) if t_max is not None and t_max.notna().any() else None
+        return 0.0, top
+    if DIRECTION.get(metric) is not None or metric in UNITS:
+        return 0.0, None  # counts, distances, ages: never negative
+    return None, None
+
+
 def _safe(name: str) -> str:
     return re.sub(r"[^A-Za-z0-9._-]+", "_", name)
 
@@ -1182,6 +1195,7 @@ def write_report(dir: str | os.PathLike[str]) -> list[Path]:
                 ylabel=metric_label(metric),
                 note=note,
                 censorable=is_time_metric(metric),
+                bounds=_bounds(sweep, metric),
             )
             figures.append(plot_dir / f"{_safe(metric)}_vs_{_safe(factor)}.png")
             atomic_write(figures[-1], lambda f, fig=fig: plots.save_png(fig, f), binary=True)

@@ -31,9 +31,12 @@ palette image (1 byte per pixel, not 3); MP4 needs ffmpeg on the PATH.
 from __future__ import annotations
 
 import os
+import sys
 import time
+from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
+from typing import IO
 
 import numpy as np
 import pandas as pd
@@ -499,6 +502,30 @@ def _event_text(e: pd.Series) -> str:
     return EVENT_TEXT.get(kind, "")
 
 
+def _progress(times: np.ndarray, show: bool, stream: IO[str] | None = None) -> Iterator[float]:
+    """The frame times, with progress on stderr: a tqdm bar on a terminal, else plain lines.
+
+    A log (stderr not a TTY) gets one line per tenth of the frames, e.g.
+    ``frames 31/301 (10 %)``, instead of carriage-return bar updates.
+    """
+    stream = sys.stderr if stream is None else stream
+    if not show:
+        yield from times
+        return
+    if stream.isatty():
+        from tqdm import tqdm
+
+        yield from tqdm(times, desc="frames", unit="frame", leave=False, file=stream)
+        return
+    total = len(times)
+    marks = {max(1, round(total * k / 10)) for k in range(1, 11)}
+    for k, t in enumerate(times, start=1):
+        yield t
+        if k in marks:
+            stream.write(f"frames {k}/{total} ({100 * k // total} %)\n")
+            stream.flush()
+
+
 def animate(
     run_dir: str | Path,
     out: str | Path,
@@ -515,7 +542,7 @@ def animate(
         fps: Frames per second of the video.
         speed: Simulated seconds per second of video.
         dpi: Pixels per inch of the 6.4 x 7.2 in frame (100: 640 x 720 px).
-        progress: Show a tqdm progress bar on stderr.
+        progress: Show progress on stderr: a tqdm bar on a terminal, plain lines in a log.
 
     Raises:
         ValueError: Bad arguments, a missing run directory, or MP4 without ffmpeg.
@@ -535,12 +562,10 @@ def animate(
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp = out.with_name(f".{out.stem}.tmp{out.suffix}")
     start = time.perf_counter()
-    from tqdm import tqdm
-
     try:
         with writer.saving(scene.fig, str(tmp), scene.fig.dpi):
             prev = -1.0
-            for t in tqdm(times, desc="frames", unit="frame", disable=not progress, leave=False):
+            for t in _progress(times, progress):
                 scene.update(float(t), prev, hold)
                 scene.render()
                 writer.grab_frame()

@@ -47,14 +47,14 @@ def _legend(fig: Figure, ax: Any, n: int, title: str | None = None) -> None:
 
 
 def coverage_figure(curves: pd.DataFrame, order: Sequence[str] | None = None) -> Figure:
-    """Mean coverage (%) over time per level, with its 95 % band.
+    """Mean coverage (fraction of the area, 0-1) over time per level, with its 95 % band.
 
     Args:
         curves: :func:`des_swarm.study.report.coverage_curves` output.
         order: Level labels in the order to draw them (default: first appearance).
 
     Returns:
-        The figure. The band is clipped to [0, 100] % for display only.
+        The figure. The band is clipped to [0, 1] (it is already inside it).
     """
     labels = list(order) if order is not None else list(dict.fromkeys(curves["level"]))
     labels = [lab for lab in labels if (curves["level"] == lab).any()]
@@ -64,9 +64,9 @@ def coverage_figure(curves: pd.DataFrame, order: Sequence[str] | None = None) ->
         for label, st in zip(labels, styles(len(labels)), strict=True):
             c = curves[curves["level"] == label]
             t = c["t"].to_numpy(float)
-            mean = 100 * c["mean"].to_numpy(float)
-            lo = np.clip(100 * c["ci_low"].to_numpy(float), 0, 100)
-            hi = np.clip(100 * c["ci_high"].to_numpy(float), 0, 100)
+            mean = c["mean"].to_numpy(float)
+            lo = np.clip(c["ci_low"].to_numpy(float), 0, 1)
+            hi = np.clip(c["ci_high"].to_numpy(float), 0, 1)
             every = max(1, len(t) // 8)
             ax.plot(
                 t,
@@ -81,8 +81,8 @@ def coverage_figure(curves: pd.DataFrame, order: Sequence[str] | None = None) ->
             )
             ax.fill_between(t, lo, hi, color=st["color"], alpha=0.15, linewidth=0)
         ax.set_xlabel("time (s)")
-        ax.set_ylabel("coverage (% of the area)")
-        ax.set_ylim(0, 102)
+        ax.set_ylabel("coverage (fraction of the area, 0-1)")
+        ax.set_ylim(0, 1.02)
         if len(curves):
             ax.set_xlim(0, float(curves["t"].max()))
         ax.set_title("Mean coverage over time\n(band: 95 % CI across replications)")
@@ -120,6 +120,7 @@ def metric_figure(
     ylabel: str,
     note: str = "",
     censorable: bool = False,
+    bounds: tuple[float | None, float | None] = (None, None),
 ) -> Figure:
     """Mean with 95 % CI error bars against a factor's levels, one line per series.
 
@@ -132,6 +133,8 @@ def metric_figure(
         ylabel: Axis label of the metric, with units.
         note: Shown under the title (e.g. which factors are held at base).
         censorable: Whether to explain hollow markers (time metrics).
+        bounds: The metric's feasible range (low, high; None: open): error bars and
+            the axis are clipped to it, e.g. (0, 1) for coverage, (0, t_max) for times.
 
     Returns:
         The figure. Numeric levels are placed at their values, others evenly;
@@ -150,6 +153,8 @@ def metric_figure(
             x = pos[np.asarray(line["x"], dtype=int)] + (i - (len(lines) - 1) / 2) * step
             mean = np.asarray(line["mean"], float)
             lo, hi = np.asarray(line["ci_low"], float), np.asarray(line["ci_high"], float)
+            lo = np.clip(lo, bounds[0], bounds[1]) if bounds != (None, None) else lo
+            hi = np.clip(hi, bounds[0], bounds[1]) if bounds != (None, None) else hi
             err = np.vstack([np.nan_to_num(mean - lo), np.nan_to_num(hi - mean)])
             ax.errorbar(
                 x,
@@ -205,4 +210,10 @@ def metric_figure(
             ax.get_legend().remove()
         if not math.isfinite(span):
             ax.autoscale()
+        low, high = ax.get_ylim()
+        pad = 0.03 * (high - low)
+        ax.set_ylim(
+            low if bounds[0] is None else max(low, bounds[0] - pad),
+            high if bounds[1] is None else min(high, bounds[1] + pad),
+        )
     return fig
