@@ -7,13 +7,25 @@ The Python API, for notebooks::
     cfg = ds.load()  # the paper's scenario; or ds.load("my.toml", {"radio.loss": 0.5})
     result = ds.run(cfg, seed=3)
     result.summary["time_to_coverage_90"]
-    ds.timeseries_frame(result)  # pandas DataFrame
+    ds.timeseries_frame(result)  # pandas DataFrame (nullable dtypes: never reached is <NA>)
     ds.write_run(result, "runs/seed3")
+
+    sim = ds.Simulation(cfg, seed=3, reporters={"speed": lambda s: float(abs(s.v).mean())})
+    sim.run_until(10.0)              # seconds; sim.time, sim.agents[i].map.m, sim.p
+    result = sim.run()               # the same result as an uninterrupted run
+
+    runs = ds.sweep("comm_degradation", out="runs/cd", workers=2,
+                    overrides={"sim.t_max": 60}, replications=3)   # a DataFrame
 """
 
-from pathlib import Path
+from __future__ import annotations
 
-from .config import Config, ConfigError, load
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from .config import Config, ConfigError, as_seed, load
+from .provenance import MODEL_VERSION, provenance
+from .provenance import version as _version
 from .results import output as _output
 from .results.output import (
     events_frame,
@@ -25,22 +37,59 @@ from .results.output import (
 )
 from .sim.simulation import Result, Simulation, run
 
+if TYPE_CHECKING:
+    import pandas as pd
+
 __all__ = [
+    "MODEL_VERSION",
     "Config",
     "ConfigError",
     "Result",
     "Simulation",
+    "as_seed",
     "events_frame",
     "load",
     "messages_frame",
+    "provenance",
     "run",
     "summary_frame",
+    "sweep",
     "targets_frame",
     "timeseries_frame",
     "tracks_frame",
     "write_run",
 ]
-__version__ = "0.1.0"
+__version__ = _version()
+
+
+def sweep(
+    experiment: Any,
+    out: str | Path,
+    workers: int = 2,
+    overrides: dict[str, Any] | None = None,
+    replications: int | None = None,
+    **kwargs: Any,
+) -> pd.DataFrame:
+    """Run an experiment into ``out`` (resumable) and return its runs as a DataFrame.
+
+    Args:
+        experiment: An experiment file, a shipped experiment's name
+            (``"comm_degradation"``) or a :class:`des_swarm.study.experiment.Experiment`.
+        out: The output directory (reuse it to resume).
+        workers: Local worker processes.
+        overrides: Dotted keys for every run (``--set``), e.g. ``{"sim.t_max": 60}``.
+        replications: Replications per level instead of the experiment's.
+        **kwargs: The rest of :func:`des_swarm.study.sweep.sweep` (``scheduler``,
+            ``dask_local``, ``progress``, ``report``, ``allow_mixed_versions``, ``parquet``).
+
+    Returns:
+        One row per run (runs.csv), with nullable dtypes.
+    """
+    from .study.sweep import sweep as _sweep
+
+    return _sweep(
+        experiment, out, workers=workers, overrides=overrides, replications=replications, **kwargs
+    )
 
 
 def write_run(result: Result, out: str | Path, figures: bool = True) -> Path:
