@@ -23,8 +23,10 @@ from __future__ import annotations
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from .config import Config, ConfigError, as_seed, load
-from .provenance import MODEL_VERSION, provenance
+from . import catalog
+from .config import Config, ConfigError, as_seed
+from .config import load as _load
+from .provenance import MODEL_VERSION
 from .provenance import version as _version
 from .results import output as _output
 from .results.output import (
@@ -47,10 +49,10 @@ __all__ = [
     "Result",
     "Simulation",
     "as_seed",
+    "catalog",
     "events_frame",
     "load",
     "messages_frame",
-    "provenance",
     "run",
     "summary_frame",
     "sweep",
@@ -60,6 +62,16 @@ __all__ = [
     "write_run",
 ]
 __version__ = _version()
+
+
+def load(path: str | Path | None = None, overrides: dict[str, Any] | None = None) -> Config:
+    """Load a scenario: a TOML file or a shipped name (``"crowded"``); default: the paper's.
+
+    Args:
+        path: A scenario file, or a name from ``des_swarm.catalog.names("scenario")``.
+        overrides: Dotted keys, e.g. ``{"radio.loss": 0.5}``.
+    """
+    return _load(None if path is None else catalog.resolve(path, "scenario"), overrides)
 
 
 def sweep(
