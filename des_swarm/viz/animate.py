@@ -49,6 +49,7 @@ from PIL import Image
 from ..clock import ticks
 from ..results import replay as replay_mod
 from ..results.reader import RunData, load_run
+from ..results.records import EVENT_COLUMNS
 from .plotting import (
     CELL_HANDLES,
     HALO,
@@ -363,7 +364,7 @@ class _Scene:
     def _prepare_events(self) -> None:
         ev = self.run.events
         if ev is None or not len(ev):
-            ev = pd.DataFrame(columns=["t", "agent", "kind", "obstacle", "detail"])
+            ev = pd.DataFrame(columns=list(EVENT_COLUMNS))
         self.events = ev.sort_values("t", kind="stable")
         rec = self.events[self.events["kind"] == "recognised"]
         self.rec_t = rec["t"].to_numpy(float)
