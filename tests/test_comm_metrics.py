@@ -3,6 +3,7 @@
 import math
 
 import numpy as np
+import pandas as pd
 import pytest
 
 import des_swarm as ds
@@ -99,7 +100,9 @@ def test_info_age_grows_linearly_while_nothing_is_received():
     starts = [[-10.0, 0.0], [10.0, 0.0]]
     over = {"agents.count": 2, "faults.blackouts": [[1.0, 3.0]], **NO_OBSTACLES}
     ts = frame(run(4.0, starts, **over))
-    assert ts.info_pairs.iloc[0] == 0.0 and math.isnan(ts.mean_info_age.iloc[0])
+    assert ts.info_pairs.iloc[0] == 0.0 and pd.isna(
+        ts.mean_info_age.iloc[0]
+    )  # <NA>: nullable dtypes
     assert ts.loc[0.5, "info_pairs"] == 1.0
     window = ts.loc[1.0:2.9]
     # the last beacons arrived just before 1.0 s: the age grows one second per second
