@@ -547,6 +547,10 @@ def summarise(
             if time and n:
                 if censored.all():  # all at t_max: the mean is t_max, and there is no interval
                     row["sd"] = row["ci_low"] = row["ci_high"] = math.nan
+                elif not math.isnan(lo):  # a time lies in [0, t_max]: so does its interval
+                    top = float(pd.to_numeric(runs["t_max"], errors="coerce").max())
+                    row["ci_low"] = max(lo, 0.0)
+                    row["ci_high"] = hi if math.isnan(top) else min(hi, top)
                 share, s_lo, s_hi = st.wilson(int((~censored).sum()), n)
                 median, m_lo, m_hi = st.kaplan_meier(values, censored)
                 row |= {
@@ -855,8 +859,8 @@ def _mean_ci(row: Mapping[str, Any], bounded: bool = False) -> str:
     prefix = "≥ " if is_time_metric(row["metric"]) and row["censored"] else ""
     if row["n"] == 1 or math.isnan(row["ci_high"]):
         return f"{prefix}{_fmt(row['mean'])} (one run, no CI)"
-    if bounded:
-        return f"{_fmt(row['mean'])} [{_fmt(row['ci_low'])}, {_fmt(row['ci_high'])}]"
+    if bounded or is_time_metric(row["metric"]):
+        return f"{prefix}{_fmt(row['mean'])} [{_fmt(row['ci_low'])}, {_fmt(row['ci_high'])}]"
     return f"{prefix}{_fmt(row['mean'])} ± {_fmt((row['ci_high'] - row['ci_low']) / 2)}"
 
 
@@ -877,7 +881,7 @@ def _median(row: Mapping[str, Any]) -> str:
         return "not reached (> t_max)"
 
     def edge(x: float) -> str:
-        return "> t_max" if math.isinf(x) else _fmt(x)
+        return "> t_max" if math.isinf(x) else "n/a" if math.isnan(x) else _fmt(x)
 
     return f"{_fmt(med)} [{edge(lo)}, {edge(hi)}]"
 
@@ -997,7 +1001,8 @@ def _markdown(
         "- Intervals are 95 % Student-t intervals across replications "
         "(mean ± t · sd / √n); tables show mean ± half-width. Metrics bounded to [0, 1] "
         "(coverage, shares) get a logit interval that stays inside [0, 1], shown as "
-        "mean [low, high]. Coverage is a fraction of the area (0-1) in every table and figure.",
+        "mean [low, high]; intervals of times are cut to [0, t_max], shown the same way. "
+        "Coverage is a fraction of the area (0-1) in every table and figure.",
         "- Errored runs are excluded from all statistics and counted in *errors*.",
         "- Time-to-coverage metrics are right-censored: a run that never reached the "
         "coverage level is counted at its t_max, so their mean is the **mean restricted to "
@@ -1005,7 +1010,8 @@ def _markdown(
         "mean is at least this). A level censored in every run has no interval.",
         "- For time metrics, *reached* is the share of runs that reached the level (Wilson "
         "95 % interval); *KM median* is the Kaplan-Meier median time with its 95 % interval "
-        "(log-log band; *> t_max*: not reached within the runs); *log-rank p* tests the "
+        "(log-log band; *> t_max*: not reached within the runs; *n/a*: too few runs for "
+        "that limit); *log-rank p* tests the "
         "level's times against the base level's (censoring included).",
         f"- No level is called best on fewer than {MIN_RUNS_FOR_BEST} values, on unequal "
         "numbers of values per level, or on a tie (such as levels censored in every run).",
@@ -1020,7 +1026,7 @@ def _markdown(
         time = is_time_metric(metric)
         bounded = is_bounded(metric)
         if time:
-            header = ["level", "n", "restricted mean ± 95 % CI", "reached [95 % CI]"]
+            header = ["level", "n", "restricted mean [95 % CI]", "reached [95 % CI]"]
             header += ["KM median [95 % CI]", "log-rank p vs base", "errors"]
         else:
             header = ["level", "n", "mean [95 % CI]" if bounded else "mean ± 95 % CI", "errors"]

@@ -150,8 +150,9 @@ def kaplan_meier(
     runs that have not yet reached the level) is at or below 0.5; its
     interval runs from the first time the 95 % band's lower edge is at or
     below 0.5 to the first time its upper edge is (log-log band,
-    ``scipy.stats.ecdf``). ``inf`` means *not reached by t_max*; no runs,
-    or no run that reached the level: everything NaN or inf.
+    ``scipy.stats.ecdf``). ``inf`` means *not reached within the runs*; an
+    upper limit is NaN when every run reached the level but the band (too
+    few runs) never drops to 0.5. No runs: NaN; no run reached it: inf.
     """
     t = np.asarray(times, dtype=float)
     c = np.asarray(censored, dtype=bool)
@@ -172,9 +173,13 @@ def kaplan_meier(
         # undefined where S is 0 or 1: those edges are read as 0 and 1 below
         warnings.simplefilter("ignore", RuntimeWarning)
         band = sf.confidence_interval(confidence, method="log-log")
+    # The band is undefined where S is 0 (after the last time, if every run reached it):
+    # there the lower edge is 0, and the upper edge is unknown.
     lo = np.nan_to_num(band.low.probabilities, nan=0.0)
-    hi = np.nan_to_num(band.high.probabilities, nan=1.0)
-    return median, first_below(lo), first_below(hi)
+    upper = first_below(np.nan_to_num(band.high.probabilities, nan=1.0))
+    if math.isinf(upper) and p[-1] <= 1e-12:
+        upper = NAN  # every run reached the level, yet the band never drops to 0.5: unknown
+    return median, first_below(lo), upper
 
 
 def logrank(
