@@ -101,6 +101,10 @@ def test_all_censored_has_no_interval_and_no_best(tmp_path):
     md = (d / "summary.md").read_text()
     assert "≥ 60 (all censored, no CI)" in md and "± 0" not in md
     assert "not reached (> t_max)" in md
+    paired = report.paired_differences(d)
+    r = pick(paired, "time_to_coverage_99", radio__range=20)
+    assert r["censored_pairs"] == 4 and math.isnan(r["ci_low"]) and pd.isna(r["ci_excludes_zero"])
+    assert "| all censored, no CI |" in md and "[0, 0]" not in md
     line = next(x for x in md.splitlines() if x.startswith("- `time_to_coverage_99`"))
     assert "no level is called best" in line and "censored in every run" in line
 

@@ -657,6 +657,8 @@ def paired_differences(
             lv, lc = _values(runs, metric, runs_csv)
             pairs = bv.index.intersection(lv.index)
             n, mean, sd, lo, hi = t_interval(lv[pairs] - bv[pairs])
+            if n and bool((bc[pairs] & lc[pairs]).all()):  # both sides at t_max in every pair
+                sd = lo = hi = math.nan
             excludes = pd.NA if math.isnan(lo) else bool(lo > 0 or hi < 0)
             rows.append(
                 {
@@ -1063,7 +1065,9 @@ def _markdown(
                 _fmt(r["base_mean"]),
                 _fmt(r["level_mean"]),
                 _fmt(r["mean_diff"]),
-                f"[{_fmt(r['ci_low'])}, {_fmt(r['ci_high'])}]",
+                "all censored, no CI"
+                if r["n_pairs"] and r["censored_base"] == r["censored_level"] == r["n_pairs"]
+                else f"[{_fmt(r['ci_low'])}, {_fmt(r['ci_high'])}]",
                 _yes_no(r["ci_excludes_zero"]),
                 r["censored_pairs"],
             ]
