@@ -55,6 +55,7 @@ def main() -> int:
         wall = time.perf_counter() - t0
         print(f"simulated {args.agents} agents for {args.t_max:g} s in {wall:.1f} s")
     out = args.out or run_dir
+    out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
     run = plotting.load_run(run_dir)
     wall = time.perf_counter() - t0
