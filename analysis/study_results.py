@@ -29,14 +29,15 @@ def _f(x: float, unit: str = " s") -> str:
         return "–"
     if isinstance(x, float) and math.isinf(x):
         return "> t_max"
-    return f"{x:.1f}{unit}"
+    return f"{x:.3f}" if unit == "" else f"{x:.1f}{unit}"
 
 
 def _ci(row: pd.Series, unit: str = " s") -> str:
     if row.get("all_censored", False):
         return f"≥ {_f(row['restricted_mean'], unit)} (all censored, no CI)"
     lo, hi = row["ci_low"], row["ci_high"]
-    return f"{_f(row['restricted_mean'], unit)} [{_f(lo, '')}, {_f(hi, '')}]"
+    bound = [_f(v, unit).removesuffix(unit) if unit else _f(v, "") for v in (lo, hi)]
+    return f"{_f(row['restricted_mean'], unit)} [{bound[0]}, {bound[1]}]"
 
 
 def _diff(row: pd.Series) -> str:
@@ -58,7 +59,7 @@ def level_tables(levels: pd.DataFrame) -> list[str]:
         ]
         for _, r in sub.iterrows():
             is_cov = r["metric"].startswith("coverage_at_")
-            unit = " %" if is_cov else " s"
+            unit = "" if is_cov else " s"
             reached = "–" if is_cov else f"{100 * r['reached']:.0f} %"
             lines.append(
                 f"| {r['team']} | {r['level']} | {r['metric']} | {r['runs']} | {reached} | "
@@ -146,12 +147,12 @@ def answer_claims(out: Path) -> list[str]:
     lines = []
     for level, g in runs.groupby("level", sort=False):
         done = g["completed"].astype(str).str.lower().eq("true").mean()
-        cov = 100 * g["coverage"].mean()
+        cov = g["coverage"].mean()
         rec = [c for c in g.columns if c.startswith("obstacle_") and c.endswith("_recognised_at")]
         times = ", ".join(f"{c.split('_')[1]}: {g[c].median():.1f} s" for c in rec)
         lines.append(
-            f"- `{level}`: {100 * done:.0f} % of runs identify every cell; final coverage "
-            f"{cov:.1f} % on average; median first recognition per obstacle: {times or '–'}."
+            f"- `{level}`: {done:.2f} of the runs identify every cell; final coverage "
+            f"{cov:.3f} on average; median first recognition per obstacle: {times or '–'}."
         )
     return lines
 

@@ -12,7 +12,7 @@ import pytest
 from scipy import stats
 
 from des_swarm.config import ConfigError
-from des_swarm.study import study, study_report
+from des_swarm.study import study
 
 
 def _write_study(
@@ -81,7 +81,7 @@ def test_quick_study_outputs_are_complete_and_consistent(tmp_path, repo_root):
     vs_none = comp[comp["against"] == "radio=none"]
     assert set(vs_none["level"]) == {"radio=ideal"} and vs_none["p_holm"].notna().any()
     cov = levels[levels["metric"] == "coverage_at_2"]
-    assert ((cov["ci_low"].dropna() >= 0) & (cov["ci_high"].dropna() <= 100)).all()
+    assert ((cov["ci_low"].dropna() >= 0) & (cov["ci_high"].dropna() <= 1)).all()
     assert (out / "heatmap_time_to_coverage_99.png").is_file()
     assert (out / "coverage_profiles.png").is_file()
     page = tmp_path / "docs" / "results.md"
@@ -111,21 +111,6 @@ def test_sample_size_formula():
     assert pw.n_needed(10.0, 2.0, paired=False) == pytest.approx(2 * (z * 5) ** 2)
     n = pw.n_needed(10.0, 2.0, paired=True)
     assert pw.mde(10.0, math.ceil(n), paired=True) <= 2.0 < pw.mde(10.0, math.floor(n), True)
-
-
-def test_holm_matches_its_definition():
-    p = np.array([0.01, 0.04, 0.03, np.nan, 0.5])
-    adj = study_report.holm(p)
-    # sorted 0.01, 0.03, 0.04, 0.5 with m = 4: 0.04, 0.09, max(0.09, 0.08), 0.5
-    np.testing.assert_allclose(adj[[0, 2, 1, 4]], [0.04, 0.09, 0.09, 0.5])
-    assert np.isnan(adj[3])
-
-
-def test_km_median_with_censoring():
-    t = np.array([1.0, 2.0, 3.0, 4.0, 10.0, 10.0])
-    reached = np.array([True, True, True, True, False, False])
-    assert study_report.km_median(t, reached) == 3.0  # S drops to 0.5 at t = 3
-    assert study_report.km_median(t[4:], reached[4:]) == math.inf
 
 
 def test_compare_to_must_name_a_level(tmp_path, repo_root):

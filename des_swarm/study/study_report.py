@@ -17,7 +17,9 @@ Conventions:
   the table gives raw and adjusted p-values and the minimum detectable
   effect (MDE) at the replications run, so a null result says how large an
   effect it could have missed.
-* Coverage (a share) gets intervals clipped to [0, 1] and is shown in %.
+* Coverage (a fraction of the cells, as in every table of the project) gets the
+  logit interval of :func:`des_swarm.study.stats.bounded_interval`, inside [0, 1].
+* Every method comes from :mod:`des_swarm.study.stats`.
 """
 
 from __future__ import annotations
@@ -33,12 +35,13 @@ from matplotlib.figure import Figure
 from scipy import stats
 
 from ..results.output import atomic_write
+from . import stats as st
 from .experiment import _label as expmod_label
 
 if TYPE_CHECKING:
     from .study import Study
 
-CONFIDENCE = 0.95
+CONFIDENCE = st.CONFIDENCE
 
 
 def _runs(out: Path, part: str, n: int) -> pd.DataFrame:
@@ -62,30 +65,6 @@ def censored(runs: pd.DataFrame, metric: str) -> tuple[np.ndarray, np.ndarray]:
     return np.where(reached, t, t_max), reached
 
 
-def km_median(t: np.ndarray, reached: np.ndarray) -> float:
-    """Kaplan-Meier median of right-censored times; inf if the curve never reaches 0.5."""
-    if len(t) == 0:
-        return math.nan
-    if not reached.any():
-        return math.inf
-    data = stats.CensoredData(uncensored=t[reached], right=t[~reached])
-    sf = stats.ecdf(data).sf
-    below = np.flatnonzero(sf.probabilities <= 0.5)
-    return float(sf.quantiles[below[0]]) if len(below) else math.inf
-
-
-def t_interval(x: np.ndarray) -> tuple[float, float, float]:
-    """Mean and 95 % Student-t interval (NaN bounds with fewer than 2 values)."""
-    x = np.asarray(x, float)
-    if len(x) == 0:
-        return math.nan, math.nan, math.nan
-    m = float(x.mean())
-    if len(x) < 2:
-        return m, math.nan, math.nan
-    half = stats.t.ppf(0.5 + CONFIDENCE / 2, len(x) - 1) * x.std(ddof=1) / math.sqrt(len(x))
-    return m, m - half, m + half
-
-
 def level_table(study: Study, out: Path) -> pd.DataFrame:
     """Per part, team, level and metric: n, reached share, KM median, restricted mean + CI."""
     rows = []
@@ -97,14 +76,14 @@ def level_table(study: Study, out: Path) -> pd.DataFrame:
                 base = {"part": part.name, "team": n, "level": level, "runs": len(group)}
                 for metric in study.metrics:
                     t, reached = censored(group, metric)
-                    m, lo, hi = t_interval(t)
+                    _, m, _, lo, hi = st.t_interval(t)
                     all_cens = not reached.any()
                     rows.append(
                         base
                         | {
                             "metric": metric,
                             "reached": float(reached.mean()),
-                            "km_median": km_median(t, reached),
+                            "km_median": st.kaplan_meier(t, ~reached)[0],
                             "restricted_mean": m,
                             "ci_low": math.nan if all_cens else lo,
                             "ci_high": math.nan if all_cens else hi,
@@ -113,16 +92,16 @@ def level_table(study: Study, out: Path) -> pd.DataFrame:
                     )
                 for t_fix in study.coverage_times:
                     cov = _coverage_at(ts, group["run_id"], t_fix)
-                    m, lo, hi = t_interval(cov)
+                    _, m, _, lo, hi = st.bounded_interval(cov)
                     rows.append(
                         base
                         | {
                             "metric": f"coverage_at_{t_fix:g}",
                             "reached": math.nan,
                             "km_median": math.nan,
-                            "restricted_mean": 100 * m,
-                            "ci_low": 100 * max(lo, 0.0) if math.isfinite(lo) else math.nan,
-                            "ci_high": 100 * min(hi, 1.0) if math.isfinite(hi) else math.nan,
+                            "restricted_mean": m,
+                            "ci_low": lo,
+                            "ci_high": hi,
                             "all_censored": False,
                         }
                     )
@@ -146,7 +125,7 @@ def _values(runs: pd.DataFrame, metric: str, ts: pd.DataFrame | None) -> pd.Data
     if metric.startswith("coverage_at_"):
         t_fix = float(metric.removeprefix("coverage_at_"))
         vals = [_coverage_at(ts, pd.Series([rid]), t_fix) for rid in runs["run_id"]]
-        value = np.array([100 * v[0] if len(v) else math.nan for v in vals])
+        value = np.array([v[0] if len(v) else math.nan for v in vals])
         reached = np.ones(len(runs), bool)
     else:
         value, reached = censored(runs, metric)
@@ -167,7 +146,7 @@ def compare(a: pd.DataFrame, b: pd.DataFrame, metric: str) -> dict[str, Any]:
         d = (pa.loc[common, "value"] - pb.loc[common, "value"]).to_numpy(float)
         sd = d.std(ddof=1)
         half = stats.t.ppf(0.5 + CONFIDENCE / 2, len(d) - 1) * sd / math.sqrt(len(d))
-        p = stats.ttest_1samp(d, 0.0).pvalue if sd > 0 else (1.0 if d.mean() == 0 else 0.0)
+        p = st.paired_t_p(d) if sd > 0 else (1.0 if d.mean() == 0 else 0.0)
         best = ("paired", float(d.mean()), half, float(p), float(sd), len(d))
     if len(a) >= 2 and len(b) >= 2:
         va, vb = a["value"].var(ddof=1), b["value"].var(ddof=1)
@@ -200,33 +179,8 @@ def compare(a: pd.DataFrame, b: pd.DataFrame, metric: str) -> dict[str, Any]:
         "n": n,
     }
     if not metric.startswith("coverage_at_"):
-        if a["reached"].all() and b["reached"].all():
-            out["logrank_p"] = math.nan  # nothing censored: the t-test says it
-        elif not (a["reached"].any() or b["reached"].any()):
-            out["logrank_p"] = math.nan  # no run reached the level: nothing to compare
-        else:
-            ca = stats.CensoredData(
-                uncensored=a["value"][a["reached"]], right=a["value"][~a["reached"]]
-            )
-            cb = stats.CensoredData(
-                uncensored=b["value"][b["reached"]], right=b["value"][~b["reached"]]
-            )
-            out["logrank_p"] = float(stats.logrank(ca, cb).pvalue)
+        out["logrank_p"] = st.logrank(a["value"], ~a["reached"], b["value"], ~b["reached"])
     return out
-
-
-def holm(p: np.ndarray) -> np.ndarray:
-    """Holm's step-down adjusted p-values (NaN stays NaN)."""
-    p = np.asarray(p, float)
-    adj = np.full_like(p, math.nan)
-    ok = np.flatnonzero(np.isfinite(p))
-    order = ok[np.argsort(p[ok])]
-    m = len(order)
-    running = 0.0
-    for k, i in enumerate(order):
-        running = max(running, min(1.0, (m - k) * p[i]))
-        adj[i] = running
-    return adj
 
 
 def comparison_table(study: Study, out: Path) -> pd.DataFrame:
@@ -275,10 +229,10 @@ def comparison_table(study: Study, out: Path) -> pd.DataFrame:
                             }
                         )
                     if family:
-                        adj = holm(np.array([r["p"] for r in family]))
-                        for r, a in zip(family, adj, strict=True):
+                        adj = st.holm([r["p"] for r in family], alpha=pw.alpha)
+                        for r, a, rej in zip(family, adj["adjusted"], adj["reject"], strict=True):
                             r["p_holm"] = a
-                            r["significant"] = bool(a < pw.alpha)
+                            r["significant"] = bool(rej)
                         rows.extend(family)
     return pd.DataFrame(rows)
 
@@ -337,14 +291,14 @@ def coverage_curves(study: Study, out: Path, part: str) -> Path | None:
                 s = ts[ts["run_id"] == rid]
                 idx = np.searchsorted(s["t"].to_numpy(), grid, side="right") - 1
                 cov = s["coverage"].to_numpy()[np.clip(idx, 0, len(s) - 1)]
-                curves.append(100 * cov)
+                curves.append(cov)
             m = np.mean(curves, axis=0)
             ax.plot(grid, m, label=str(level).split("=", 1)[-1], lw=1.4)
         ax.set_title(f"{n} agents")
         ax.set_xlabel("t (s)")
-        ax.set_ylim(0, 100)
+        ax.set_ylim(0, 1)
         ax.grid(alpha=0.3)
-    axes[0].set_ylabel("coverage (%)")
+    axes[0].set_ylabel("coverage (fraction of cells)")
     axes[-1].legend(fontsize=7, loc="lower right")
     path = out / f"coverage_{part}.png"
     _save(fig, path)
