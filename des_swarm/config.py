@@ -22,6 +22,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import tomli_w
 
 
@@ -42,7 +43,11 @@ _open_unit = (lambda x: 0 < x < 1, "a number in (0, 1)")
 
 @dataclass(frozen=True)
 class ObstacleSpec:
-    """One obstacle: ``kind = "circle"`` with center and radius, or ``"polygon"`` with vertices."""
+    """One obstacle: ``kind = "circle"`` with center and radius, or ``"polygon"`` with vertices.
+
+    A polygon is any simple polygon, convex or not, its vertices in order in
+    either direction; edge k joins vertex k to vertex k + 1 (and the last to the first).
+    """
 
     kind: str
     center: tuple[float, float] | None = None
@@ -72,7 +77,8 @@ class WorldConfig:
         True, "treat the EA boundary as known walls (false: the paper's unbounded agents)"
     )
     obstacles: tuple[ObstacleSpec, ...] = _f(
-        PAPER_OBSTACLES, "[[world.obstacles]] tables: circles and convex polygons"
+        PAPER_OBSTACLES,
+        "[[world.obstacles]] tables: circles and simple polygons (convex or not)",
     )
 
 
@@ -578,10 +584,14 @@ def _check_obstacle(ob: ObstacleSpec, key: str, w: WorldConfig) -> None:
             raise ConfigError(f"{key}: a polygon needs 'vertices' (and no 'center' or 'radius')")
         if len(ob.vertices) < 3:
             raise ConfigError(f"{key}.vertices has {len(ob.vertices)} points; allowed: >= 3")
-        if not _is_convex(ob.vertices):
+        defects = polygon_defects(ob.vertices)
+        if defects:
             raise ConfigError(
-                f"{key}.vertices = {[list(v) for v in ob.vertices]} is not a convex polygon; "
-                "allowed: vertices of a convex polygon in order (either direction)"
+                f"{key}.vertices = {[list(v) for v in ob.vertices]} is not a simple polygon: "
+                f"{'; '.join(defects)} (edge k joins vertex k to k + 1, from 0); allowed: the "
+                "vertices of a simple polygon, convex or not, in order (either direction), with "
+                "no repeated vertex, no zero-length, crossing or overlapping edges and a "
+                "nonzero area"
             )
         pts = list(ob.vertices)
     else:
@@ -595,19 +605,74 @@ def _check_obstacle(ob: ObstacleSpec, key: str, w: WorldConfig) -> None:
             )
 
 
-def _is_convex(vertices: tuple[tuple[float, float], ...]) -> bool:
-    """Every turn in the same sense, and one full turn in all (a star turns twice)."""
-    n = len(vertices)
-    signs = set()
-    total = 0.0
-    for i in range(n):
-        (ax, ay), (bx, by), (cx, cy) = vertices[i], vertices[(i + 1) % n], vertices[(i + 2) % n]
-        cross = (bx - ax) * (cy - by) - (by - ay) * (cx - bx)
-        if abs(cross) < 1e-12:
-            return False
-        signs.add(cross > 0)
-        total += math.atan2(cross, (bx - ax) * (cx - bx) + (by - ay) * (cy - by))
-    return len(signs) == 1 and abs(abs(total) - 2 * math.pi) < 1e-6
+def polygon_defects(vertices: tuple[tuple[float, float], ...], limit: int = 4) -> list[str]:
+    """Why a closed polygon is not simple, as short phrases naming vertices and edges.
+
+    Empty for a simple polygon (convex or not). Checked: at least 3 vertices,
+    no two vertices equal (a zero-length edge if they are neighbours), no edge
+    folding back onto its neighbour, no two non-neighbouring edges meeting
+    (crossing or touching), and a nonzero area. Coordinates within 1e-9 of the
+    polygon's size count as equal. At most ``limit`` phrases per kind.
+    """
+    v = np.asarray(vertices, dtype=float)
+    n = len(v)
+    if n < 3:
+        return [f"{n} vertices, a polygon needs >= 3"]
+    scale = max(float(np.ptp(v, axis=0).max()), 1e-300)
+    tol, tol2 = 1e-9 * scale, 1e-9 * scale * scale
+    out: list[str] = []
+    i, j = np.triu_indices(n, k=1)
+    same = np.hypot(*(v[i] - v[j]).T) <= tol
+    neighbours = (j == i + 1) | ((i == 0) & (j == n - 1))
+    zero = [
+        f"edge {n - 1 if a == 0 and b == n - 1 else a} has zero length"
+        for a, b in zip(i[same & neighbours], j[same & neighbours], strict=True)
+    ]
+    again = [
+        f"vertices {a} and {b} coincide"
+        for a, b in zip(i[same & ~neighbours], j[same & ~neighbours], strict=True)
+    ]
+    out += zero[:limit] + again[:limit]
+    if out:
+        return out
+    d = np.roll(v, -1, axis=0) - v
+    x, y = v[:, 0], v[:, 1]
+    dn = np.roll(d, -1, axis=0)
+    fold = (np.abs(d[:, 0] * dn[:, 1] - d[:, 1] * dn[:, 0]) <= tol2) & ((d * dn).sum(axis=1) < 0)
+    out += [f"edges {k} and {(k + 1) % n} overlap" for k in np.flatnonzero(fold)[:limit]]
+    # Every pair of non-neighbouring edges: do they meet (cross or touch)?
+    i, j = np.triu_indices(n, k=2)
+    keep = ~((i == 0) & (j == n - 1))
+    i, j = i[keep], j[keep]
+    hit = _segments_meet(v[i], d[i], v[j], d[j], tol2)
+    out += [f"edges {a} and {b} meet" for a, b in zip(i[hit][:limit], j[hit][:limit], strict=True)]
+    if not out and abs(0.5 * np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y)) <= tol2:
+        out.append("the polygon encloses zero area")
+    return out
+
+
+def _segments_meet(
+    a: np.ndarray, da: np.ndarray, b: np.ndarray, db: np.ndarray, tol2: float
+) -> np.ndarray:
+    """Whether segments a -> a + da and b -> b + db (arrays (m, 2)) share a point."""
+
+    def orient(o, u, w):  # sign of cross(u, w - o), 0 within tol2
+        c = u[:, 0] * (w[:, 1] - o[:, 1]) - u[:, 1] * (w[:, 0] - o[:, 0])
+        return np.where(c > tol2, 1, np.where(c < -tol2, -1, 0))
+
+    def within(o, u, w):  # w, collinear with o -> o + u, lies on that segment
+        t = ((w - o) * u).sum(axis=1)
+        return (t >= -tol2) & (t <= (u * u).sum(axis=1) + tol2)
+
+    a1, b1 = a + da, b + db
+    o1, o2 = orient(a, da, b), orient(a, da, b1)
+    o3, o4 = orient(b, db, a), orient(b, db, a1)
+    meet = (o1 * o2 < 0) & (o3 * o4 < 0)
+    meet |= (o1 == 0) & within(a, da, b)
+    meet |= (o2 == 0) & within(a, da, b1)
+    meet |= (o3 == 0) & within(b, db, a)
+    meet |= (o4 == 0) & within(b, db, a1)
+    return meet
 
 
 def parse_value(text: str) -> Any:

@@ -255,12 +255,28 @@ BAD_OBSTACLES = [
         ["world.obstacles[1]", "outside the area"],
     ),
     (
-        [{"kind": "polygon", "vertices": [[0, 0], [4, 0], [2, 1], [4, 4], [0, 4]]}],
-        ["world.obstacles[0].vertices", "not a convex polygon"],
+        [CIRCLE_OK, {"kind": "polygon", "vertices": [[0, 0], [4, 4], [4, 0], [0, 4]]}],
+        ["world.obstacles[1].vertices", "not a simple polygon", "edges 0 and 2 meet"],
     ),
     (
-        [{"kind": "polygon", "vertices": [[0, 0], [2, 0], [4, 0], [2, 3]]}],
-        ["world.obstacles[0].vertices", "convex"],
+        [{"kind": "polygon", "vertices": [[0, 0], [4, 0], [4, 0], [0, 4]]}],
+        ["world.obstacles[0].vertices", "edge 1 has zero length"],
+    ),
+    (
+        [{"kind": "polygon", "vertices": [[0, 0], [4, 0], [2, 2], [4, 4], [0, 4], [2, 2]]}],
+        ["world.obstacles[0].vertices", "vertices 2 and 5 coincide"],
+    ),
+    (
+        [{"kind": "polygon", "vertices": [[0, 0], [4, 0], [2, 0], [0, 4]]}],
+        ["world.obstacles[0].vertices", "edges 0 and 1 overlap"],
+    ),
+    (
+        [{"kind": "polygon", "vertices": [[0, 0], [1, 1], [2, 2]]}],
+        ["world.obstacles[0].vertices", "overlap"],
+    ),
+    (
+        [{"kind": "polygon", "vertices": [[0, 0], [10, 0], [10, 10], [5, 0], [0, 10]]}],
+        ["world.obstacles[0].vertices", "edges 0 and 2 meet"],
     ),
     (
         [{"kind": "polygon", "vertices": [[0, 0], [4, 0]]}],
@@ -318,8 +334,31 @@ def test_self_intersecting_star_is_refused():
         [5 * math.cos(2 * math.pi * k / 5), 5 * math.sin(2 * math.pi * k / 5)]
         for k in (0, 2, 4, 1, 3)
     ]
-    with pytest.raises(ConfigError, match="convex"):
+    with pytest.raises(ConfigError, match=r"obstacles\[0\].*not a simple polygon.*edges 0 and 2"):
         Config().replace({"world.obstacles": [{"kind": "polygon", "vertices": star}]})
+
+
+NONCONVEX_OK = {
+    "notch": [[0, 0], [4, 0], [2, 1], [4, 4], [0, 4]],
+    "straight vertex": [[0, 0], [2, 0], [4, 0], [2, 3]],
+    "L": [[0, 0], [10, 0], [10, 4], [4, 4], [4, 10], [0, 10]],
+    "U": [[0, 0], [12, 0], [12, 10], [8, 10], [8, 3], [4, 3], [4, 10], [0, 10]],
+    "simple star": [
+        [
+            (5 if k % 2 else 2) * math.cos(math.pi * k / 5),
+            (5 if k % 2 else 2) * math.sin(math.pi * k / 5),
+        ]
+        for k in range(10)
+    ],
+}
+
+
+@pytest.mark.parametrize("name", NONCONVEX_OK)
+def test_simple_polygons_are_accepted_in_either_orientation(name):
+    verts = NONCONVEX_OK[name]
+    for v in (verts, verts[::-1]):
+        cfg = Config().replace({"world.obstacles": [{"kind": "polygon", "vertices": v}]})
+        assert cfg.world.obstacles[0].vertices == tuple(tuple(map(float, p)) for p in v)
 
 
 def test_negative_seed_is_refused():

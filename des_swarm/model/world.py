@@ -1,6 +1,7 @@
 """The exploration area: cell grid, obstacles, walls and the ground truth.
 
-Obstacles are circles and convex polygons. The world answers the one
+Obstacles are circles and simple polygons, convex or not (the non-convex
+kernels are in :mod:`des_swarm.model.polygons`). The world answers the one
 geometric question the agents' range sensors ask: the closest point of each
 obstacle (the "beta-agent" of Olfati-Saber 2006, docs/design.md), vectorised
 over obstacles and edges. The area's edges, known a priori (paper Sec. 3),
@@ -14,6 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..config import ConfigError, WorldConfig
+from . import polygons as poly
 
 WALL = -1
 """Obstacle id reported for the area's walls."""
@@ -136,6 +138,10 @@ class World:
         self.circle_radii = np.array([o.radius for o in circles], dtype=float)
         self.polygons = [_ccw(np.array(o.vertices, dtype=float)) for o in polys]
         self._edges = _padded_edges(self.polygons)
+        # Convex polygons keep the half-plane fast paths; the others use polygons.py.
+        self.convex = np.array([poly.is_convex(v) for v in self.polygons], dtype=bool)
+        self._valid = poly.valid_edges([len(v) for v in self.polygons], self._edges[0].shape[1])
+        self._nonconvex = np.flatnonzero(~self.convex)
         # Bounding circles of the polygons, for the broad phase of contacts().
         self._bound_c = np.array([v.mean(axis=0) for v in self.polygons]).reshape(-1, 2)
         self._bound_r = np.array(
@@ -160,12 +166,25 @@ class World:
         for k, (c, r) in enumerate(zip(self.circle_centres, self.circle_radii, strict=True)):
             which[(x - c[0]) ** 2 + (y - c[1]) ** 2 < r * r] = self._circle_ids[k]
         for k, verts in enumerate(self.polygons):
+            if not self.convex[k]:
+                which[self._inside_nonconvex(x, y, k)] = self._poly_ids[k]
+                continue
             a, b = verts, np.roll(verts, -1, axis=0)
             cross = (b[:, 0] - a[:, 0]) * (y[..., None] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (
                 x[..., None] - a[:, 0]
             )
             which[np.all(cross > 0, axis=-1)] = self._poly_ids[k]
         return which
+
+    def _inside_nonconvex(self, x: np.ndarray, y: np.ndarray, k: int) -> np.ndarray:
+        """Points strictly inside non-convex polygon ``k`` (crossing number within its box)."""
+        lo, hi = self.polygons[k].min(axis=0), self.polygons[k].max(axis=0)
+        box = (x > lo[0]) & (x < hi[0]) & (y > lo[1]) & (y < hi[1])
+        out = np.zeros(x.shape, dtype=bool)
+        if box.any():
+            a, d = self._edges[0][k : k + 1], self._edges[1][k : k + 1]
+            out[box] = poly.contains(x[box], y[box], a, d, self._valid[k : k + 1])[:, 0]
+        return out
 
     def _ground_truth(self) -> np.ndarray:
         """-1 for cells whose centre lies inside an obstacle, 1 elsewhere (int8, grid shape)."""
@@ -208,7 +227,7 @@ class World:
             if len(rows) < n:
                 point[:, s], normal[:, s], dist[:, s] = np.nan, np.nan, bound
             if len(rows):
-                q, a, dd = _closest_on_polygons(p[rows], *self._edges)
+                q, a, dd = _closest_on_polygons(p[rows], *self._edges, self._sign_args())
                 point[rows, s], normal[rows, s], dist[rows, s] = q, a, dd
         if self.n_walls:
             (x0, y0), (x1, y1) = self.bounds
@@ -230,7 +249,9 @@ class World:
             d = np.linalg.norm(p[:, None, :] - self.circle_centres[None], axis=2)
             best = np.minimum(best, (d - self.circle_radii).min(axis=1))
         if self.polygons:
-            best = np.minimum(best, _closest_on_polygons(p, *self._edges)[2].min(axis=1))
+            best = np.minimum(
+                best, _closest_on_polygons(p, *self._edges, self._sign_args())[2].min(axis=1)
+            )
         return best
 
     # -- line of sight ------------------------------------------------------------------
@@ -239,8 +260,9 @@ class World:
 
         Circles: the segment's closest point to the centre lies strictly inside.
         Convex polygons: Cyrus-Beck clipping of the segment against the edges'
-        half-planes leaves a piece of positive length. Touching a boundary does
-        not block; walls never do (both ends lie inside the area).
+        half-planes leaves a piece of positive length. Non-convex polygons:
+        :func:`des_swarm.model.polygons.segments_through`. Touching a boundary
+        does not block; walls never do (both ends lie inside the area).
         """
         a, b = np.atleast_2d(a).astype(float), np.atleast_2d(b).astype(float)
         blocked = np.zeros(len(a), dtype=bool)
@@ -261,8 +283,16 @@ class World:
             t_in = np.where(g < 0, t, -np.inf).max(axis=2).clip(min=0.0)
             t_out = np.where(g > 0, t, np.inf).min(axis=2).clip(max=1.0)
             parallel_out = ((g == 0) & (f0 >= 0)).any(axis=2)
-            blocked |= ((t_out - t_in > 1e-12) & ~parallel_out).any(axis=1)
+            hit = (t_out - t_in > 1e-12) & ~parallel_out
+            nc = self._nonconvex
+            if len(nc):
+                hit[:, nc] = poly.segments_through(a, b, starts[nc], edges[nc], self._valid[nc])
+            blocked |= hit.any(axis=1)
         return blocked
+
+    def _sign_args(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """What :func:`_closest_on_polygons` needs to sign non-convex polygons, or None."""
+        return (self._nonconvex, self._valid) if len(self._nonconvex) else None
 
     # -- placement ----------------------------------------------------------------------
     def place_agents(
@@ -339,14 +369,23 @@ def _padded_edges(polygons: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _closest_on_polygons(
-    p: np.ndarray, a: np.ndarray, d: np.ndarray
+    p: np.ndarray,
+    a: np.ndarray,
+    d: np.ndarray,
+    nonconvex: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Closest boundary point, outward unit normal and signed distance per convex polygon.
+    """Closest boundary point, outward unit normal and signed distance per polygon.
+
+    The closest point over all edges is exact for any simple polygon; only the
+    sign (inside or not) differs: all edge cross products positive for a convex
+    polygon, the crossing number for the others.
 
     Args:
         p: Positions, shape (n, 2).
         a: Edge starts, shape (P, E, 2).
         d: Edge vectors, shape (P, E, 2).
+        nonconvex: Indices of the non-convex polygons and the (P, E) mask of real
+            edges, or None if all are convex.
 
     Returns:
         Points (n, P, 2), normals (n, P, 2), signed distances (n, P), negative inside.
@@ -361,5 +400,9 @@ def _closest_on_polygons(
     dist = np.sqrt(dist2.ravel()[flat]).reshape(n, npoly)
     cross = d[..., 0] * rel[..., 1] - d[..., 1] * rel[..., 0]
     sign = np.where((cross > 0).all(axis=2), -1.0, 1.0)
+    if nonconvex is not None:
+        nc, valid = nonconvex
+        odd = poly.crossing_odd(p[:, 0], p[:, 1], a[nc], d[nc], valid[nc])
+        sign[:, nc] = np.where(odd & (dist[:, nc] > 0), -1.0, 1.0)
     normal = best * (sign / np.maximum(dist, 1e-12))[..., None]
     return p[:, None, :] - best, normal, sign * dist
