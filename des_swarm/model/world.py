@@ -142,6 +142,7 @@ class World:
         self.convex = np.array([poly.is_convex(v) for v in self.polygons], dtype=bool)
         self._valid = poly.valid_edges([len(v) for v in self.polygons], self._edges[0].shape[1])
         self._nonconvex = np.flatnonzero(~self.convex)
+        self._turns = poly.vertex_turns(*self._edges, self._valid)
         # Bounding circles of the polygons, for the broad phase of contacts().
         self._bound_c = np.array([v.mean(axis=0) for v in self.polygons]).reshape(-1, 2)
         self._bound_r = np.array(
@@ -227,7 +228,7 @@ class World:
             if len(rows) < n:
                 point[:, s], normal[:, s], dist[:, s] = np.nan, np.nan, bound
             if len(rows):
-                q, a, dd = _closest_on_polygons(p[rows], *self._edges, self._sign_args())
+                q, a, dd = _closest_on_polygons(p[rows], *self._edges, self._turns)
                 point[rows, s], normal[rows, s], dist[rows, s] = q, a, dd
         if self.n_walls:
             (x0, y0), (x1, y1) = self.bounds
@@ -250,7 +251,7 @@ class World:
             best = np.minimum(best, (d - self.circle_radii).min(axis=1))
         if self.polygons:
             best = np.minimum(
-                best, _closest_on_polygons(p, *self._edges, self._sign_args())[2].min(axis=1)
+                best, _closest_on_polygons(p, *self._edges, self._turns)[2].min(axis=1)
             )
         return best
 
@@ -273,8 +274,10 @@ class World:
             t = np.clip((rel * d[:, None]).sum(axis=2) / dd[:, None], 0.0, 1.0)
             gap = rel - t[..., None] * d[:, None]
             blocked |= ((gap * gap).sum(axis=2) < self.circle_radii**2).any(axis=1)
-        if self.polygons:
+        if self.convex.any():
             starts, edges = self._edges  # (P, E, 2), counter-clockwise
+            if not self.convex.all():
+                starts, edges = starts[self.convex], edges[self.convex]
             outward = np.stack([edges[..., 1], -edges[..., 0]], axis=-1)
             f0 = ((a[:, None, None] - starts) * outward).sum(axis=3)  # (m, P, E): <= 0 inside
             g = (d[:, None, None] * outward).sum(axis=3)
@@ -283,16 +286,13 @@ class World:
             t_in = np.where(g < 0, t, -np.inf).max(axis=2).clip(min=0.0)
             t_out = np.where(g > 0, t, np.inf).min(axis=2).clip(max=1.0)
             parallel_out = ((g == 0) & (f0 >= 0)).any(axis=2)
-            hit = (t_out - t_in > 1e-12) & ~parallel_out
-            nc = self._nonconvex
-            if len(nc):
-                hit[:, nc] = poly.segments_through(a, b, starts[nc], edges[nc], self._valid[nc])
-            blocked |= hit.any(axis=1)
+            blocked |= ((t_out - t_in > 1e-12) & ~parallel_out).any(axis=1)
+        if len(nc := self._nonconvex):
+            (starts, edges), valid = self._edges, self._valid
+            blocked |= poly.segments_through(
+                a, b, starts[nc], edges[nc], valid[nc], self._bound_c[nc], self._bound_r[nc]
+            ).any(axis=1)
         return blocked
-
-    def _sign_args(self) -> tuple[np.ndarray, np.ndarray] | None:
-        """What :func:`_closest_on_polygons` needs to sign non-convex polygons, or None."""
-        return (self._nonconvex, self._valid) if len(self._nonconvex) else None
 
     # -- placement ----------------------------------------------------------------------
     def place_agents(
@@ -369,23 +369,21 @@ def _padded_edges(polygons: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _closest_on_polygons(
-    p: np.ndarray,
-    a: np.ndarray,
-    d: np.ndarray,
-    nonconvex: tuple[np.ndarray, np.ndarray] | None = None,
+    p: np.ndarray, a: np.ndarray, d: np.ndarray, turns: tuple[np.ndarray, np.ndarray]
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Closest boundary point, outward unit normal and signed distance per polygon.
 
-    The closest point over all edges is exact for any simple polygon; only the
-    sign (inside or not) differs: all edge cross products positive for a convex
-    polygon, the crossing number for the others.
+    The closest point over all edges is exact for any simple polygon, convex or
+    not; whether the position is inside follows from the closest feature
+    (:func:`des_swarm.model.polygons.inside_by_feature`), at the cost of a few
+    gathers once the closest edge is known.
 
     Args:
         p: Positions, shape (n, 2).
         a: Edge starts, shape (P, E, 2).
         d: Edge vectors, shape (P, E, 2).
-        nonconvex: Indices of the non-convex polygons and the (P, E) mask of real
-            edges, or None if all are convex.
+        turns: Kinds (P, E) of the vertex at each edge's start and end
+            (:func:`des_swarm.model.polygons.vertex_turns`).
 
     Returns:
         Points (n, P, 2), normals (n, P, 2), signed distances (n, P), negative inside.
@@ -398,11 +396,11 @@ def _closest_on_polygons(
     flat = np.argmin(dist2, axis=2).ravel() + e * np.arange(n * npoly)
     best = diff.reshape(-1, 2)[flat].reshape(n, npoly, 2)
     dist = np.sqrt(dist2.ravel()[flat]).reshape(n, npoly)
-    cross = d[..., 0] * rel[..., 1] - d[..., 1] * rel[..., 0]
-    sign = np.where((cross > 0).all(axis=2), -1.0, 1.0)
-    if nonconvex is not None:
-        nc, valid = nonconvex
-        odd = poly.crossing_odd(p[:, 0], p[:, 1], a[nc], d[nc], valid[nc])
-        sign[:, nc] = np.where(odd & (dist[:, nc] > 0), -1.0, 1.0)
+    edge = flat % (npoly * e)  # the closest edge, as an index into (P, E)
+    r, de = rel.reshape(-1, 2)[flat], d.reshape(-1, 2)[edge]
+    cross = de[:, 0] * r[:, 1] - de[:, 1] * r[:, 0]
+    start, end = turns
+    inside = poly.inside_by_feature(t.ravel()[flat], cross, start.ravel()[edge], end.ravel()[edge])
+    sign = np.where(inside.reshape(n, npoly) & (dist > 0), -1.0, 1.0)
     normal = best * (sign / np.maximum(dist, 1e-12))[..., None]
     return p[:, None, :] - best, normal, sign * dist
