@@ -1,0 +1,114 @@
+"""Free cells no agent can sense: the "unreachable free" count of a run.
+
+An agent's centre keeps at least d_o from every obstacle (the beta term of
+eq. 10), so it never enters a notch narrower than 2 d_o, and a cell farther
+than r_s from every point it can reach is never sensed (Sec. 4.2). Such cells
+are free in truth but stay unidentified whatever the team does; a metric
+reports them apart instead of as a failure to identify (docs/design.md,
+"Non-convex and irregular obstacles").
+
+This needs the ground truth, so it is for metrics only, never for an agent.
+Computed on the cell grid with ``scipy.ndimage`` distance transforms; a
+reachable point is approximated by the reachable cell centres, so the answer
+is exact to within about half a cell.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy import ndimage
+
+from .enclosure import FOUR
+from .world import World
+
+
+def reachable_cells(
+    truth: np.ndarray,
+    cell: float,
+    d_o: float,
+    clearance: np.ndarray | None = None,
+    starts: np.ndarray | None = None,
+    wall_clearance: float = 0.0,
+) -> np.ndarray:
+    """Cells whose centre an agent's centre can occupy: at least ``d_o`` from every obstacle.
+
+    Args:
+        truth: The ground truth (1 free, -1 inside an obstacle), grid shape.
+        cell: Side of a cell (m).
+        d_o: Safe obstacle distance d_o (m).
+        clearance: Exact distance of each cell centre to the nearest obstacle
+            (grid shape; e.g. ``World.clearance`` of the centres). ``None``: from
+            the grid, the distance to the nearest obstacle cell's centre less half a cell.
+        starts: Cells (rows, cols) where agents start, as an int array (k, 2);
+            only the 4-connected reachable regions holding one count. ``None``:
+            every region counts.
+        wall_clearance: Distance (m) a centre also keeps from the area's edge.
+
+    Returns:
+        Bool mask, grid shape.
+    """
+    free = truth == 1
+    if clearance is None:
+        clearance = np.where(
+            free, ndimage.distance_transform_edt(free, sampling=cell) - 0.5 * cell, -1.0
+        )
+    reach = free & (clearance >= d_o)
+    if wall_clearance > 0:
+        ny, nx = truth.shape
+        x = (np.arange(nx) + 0.5) * cell
+        y = (np.arange(ny) + 0.5) * cell
+        keep_x = (x >= wall_clearance) & (x <= nx * cell - wall_clearance)
+        keep_y = (y >= wall_clearance) & (y <= ny * cell - wall_clearance)
+        reach &= keep_y[:, None] & keep_x[None, :]
+    if starts is not None and reach.any():
+        labels, _ = ndimage.label(reach, structure=FOUR)
+        s = np.asarray(starts, dtype=np.intp).reshape(-1, 2)
+        keep = np.unique(labels[s[:, 0], s[:, 1]])
+        reach = np.isin(labels, keep[keep > 0])
+    return reach
+
+
+def unreachable_free(
+    truth: np.ndarray,
+    cell: float,
+    d_o: float,
+    r_s: float,
+    clearance: np.ndarray | None = None,
+    starts: np.ndarray | None = None,
+    wall_clearance: float = 0.0,
+) -> np.ndarray:
+    """Free cells farther than ``r_s`` from every reachable point (no agent can sense them).
+
+    Arguments as :func:`reachable_cells`, plus the sensing range ``r_s`` (m).
+    A cell is sensed when its centre is within ``r_s`` of an agent's centre,
+    as in :meth:`des_swarm.model.infomap.InformationMap.sense_disc`.
+
+    Returns:
+        Bool mask, grid shape: truth-free cells that no agent can sense.
+    """
+    free = truth == 1
+    reach = reachable_cells(truth, cell, d_o, clearance, starts, wall_clearance)
+    if not reach.any():
+        return free
+    near = ndimage.distance_transform_edt(~reach, sampling=cell) <= r_s + 1e-9
+    return free & ~near
+
+
+def unreachable_free_in(
+    world: World, d_o: float, r_s: float, starts: np.ndarray | None = None
+) -> np.ndarray:
+    """:func:`unreachable_free` of a world, with its exact cell-centre clearances.
+
+    Args:
+        world: The world (its ground truth and obstacles).
+        d_o: Safe obstacle distance d_o (m).
+        r_s: Sensing range r_s (m).
+        starts: Agents' start positions (k, 2) in m, or ``None`` (every region counts).
+    """
+    g = world.grid
+    clearance = world.clearance(g.centres()).reshape(g.shape)
+    cells = None
+    if starts is not None:
+        rows, cols = g.cell_of(np.asarray(starts, dtype=float))
+        cells = np.column_stack([rows, cols])
+    return unreachable_free(world.truth, g.cell, d_o, r_s, clearance, cells)

@@ -1,0 +1,245 @@
+"""des_swarm.model.enclosure and reachability: the oracle-free fill and the unreachable free cells.
+
+Maps are generated from rasterised shapes (random simple polygons, rings with
+gaps, notches); the oracles are independent: a 4-connected labelling of the
+non-occupied cells (what touches the border is outside), and the world's own
+ground truth.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from scipy import ndimage
+
+from des_swarm.config import ObstacleSpec, WorldConfig
+from des_swarm.model.enclosure import enclosure_fill, enclosure_labels, trace_cells
+from des_swarm.model.infomap import IDENTIFIED, OCCUPIED, UNIDENTIFIED
+from des_swarm.model.reachability import reachable_cells, unreachable_free, unreachable_free_in
+from des_swarm.model.world import World
+
+FOUR = ndimage.generate_binary_structure(2, 1)
+
+
+def random_polygon(rng: np.random.Generator, n: int, centre, r_min: float, r_max: float):
+    """Random simple polygon, star-shaped about ``centre`` (sorted angles, random radii)."""
+    a = np.sort(rng.uniform(0, 2 * math.pi, n))
+    a = a[np.diff(np.concatenate([a, [a[0] + 2 * math.pi]])) > 1e-3]
+    r = rng.uniform(r_min, r_max, len(a))
+    return tuple(zip(centre[0] + r * np.cos(a), centre[1] + r * np.sin(a), strict=True))
+
+
+def world_of(*polys, extent=50.0) -> World:
+    obs = tuple(ObstacleSpec(kind="polygon", vertices=tuple(map(tuple, v))) for v in polys)
+    return World(WorldConfig(x_range=(-extent, extent), y_range=(-extent, extent), obstacles=obs))
+
+
+def inner_boundary(region: np.ndarray) -> np.ndarray:
+    """Cells of ``region`` with a 4-neighbour outside it (a closed 8-connected loop)."""
+    return region & ~ndimage.binary_erosion(region, structure=FOUR, border_value=0)
+
+
+def outside_oracle(m: np.ndarray) -> np.ndarray:
+    """Non-occupied cells 4-connected to the map's border through non-occupied cells."""
+    labels, _ = ndimage.label(m != OCCUPIED, structure=FOUR)
+    border = np.unique(np.concatenate([labels[0], labels[-1], labels[:, 0], labels[:, -1]]))
+    return np.isin(labels, border[border > 0])
+
+
+# ----------------------------------------------------------------------------- the fill
+
+
+@settings(max_examples=40, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), n=st.integers(3, 30), band=st.floats(0.0, 6.0))
+def test_random_polygons_fill_exactly_their_inside(seed, n, band):
+    """Boundary occupied, a sensed band round it: the fill is the inside less the boundary."""
+    rng = np.random.default_rng(seed)
+    verts = random_polygon(rng, n, rng.uniform(-15, 15, 2), 4.0, 30.0)
+    w = world_of(verts)
+    inside = w.truth == -1
+    wall = inner_boundary(inside)
+    m = np.where(wall, OCCUPIED, UNIDENTIFIED).astype(np.int8)
+    # What agents sensed: every outside cell within `band` of the obstacle, and the cells
+    # of the pockets the rasterised shape encloses (free cells 8-walled in: a notch
+    # narrower than a cell); the far field stays unidentified.
+    outside_far = ndimage.distance_transform_edt(~inside) > band + 1
+    pockets = ~inside & ~outside_oracle(np.where(inside, OCCUPIED, 0))
+    m[~inside & (~outside_far | pockets)] = IDENTIFIED
+    fill = enclosure_fill(m)
+    np.testing.assert_array_equal(fill, inside & ~wall)
+    assert not fill[w.truth == 1].any()
+
+
+@settings(max_examples=60, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), p_occ=st.floats(0.05, 0.6), p_id=st.floats(0.0, 0.6))
+def test_fill_is_exactly_the_unidentified_cells_cut_off_from_the_border(seed, p_occ, p_id):
+    rng = np.random.default_rng(seed)
+    u = rng.random((30, 40))
+    m = np.where(u < p_occ, OCCUPIED, np.where(u < p_occ + p_id, IDENTIFIED, UNIDENTIFIED))
+    m = m.astype(np.int8)
+    fill = enclosure_fill(m)
+    expect = (m == UNIDENTIFIED) & ~outside_oracle(m)
+    np.testing.assert_array_equal(fill, expect)
+    assert not fill[m != UNIDENTIFIED].any()  # never an identified or occupied cell
+
+
+def ring_map(radius: float, gap_deg: float = 0.0, size: int = 60) -> np.ndarray:
+    """An occupied ring (8-connected, cells of a dense circle), unknown elsewhere."""
+    m = np.zeros((size, size), dtype=np.int8)
+    a = np.linspace(0, 2 * math.pi, 4000, endpoint=False)
+    a = a[(a >= math.radians(gap_deg)) | (gap_deg == 0)]
+    c = size / 2
+    m[(c + radius * np.sin(a)).astype(int), (c + radius * np.cos(a)).astype(int)] = OCCUPIED
+    return m
+
+
+def test_a_closed_ring_fills_its_inside():
+    m = ring_map(15.0)
+    fill = enclosure_fill(m)
+    inside = ~outside_oracle(m) & (m != OCCUPIED)
+    assert fill.sum() > 0.9 * math.pi * 14**2
+    np.testing.assert_array_equal(fill, inside)
+    labels, count = enclosure_labels(m)
+    assert count == 1 and (labels > 0).sum() == fill.sum()
+
+
+@pytest.mark.parametrize("gap_deg", [5.0, 20.0, 90.0])
+def test_a_ring_with_a_gap_fills_nothing(gap_deg):
+    assert not enclosure_fill(ring_map(15.0, gap_deg)).any()
+
+
+def test_diagonal_contact_closes_a_loop_but_a_one_cell_gap_does_not():
+    m = np.zeros((7, 7), dtype=np.int8)
+    m[1, 1:6] = m[5, 1:6] = m[1:6, 1] = m[1:6, 5] = OCCUPIED  # a square loop round 3 x 3 cells
+    cut = m.copy()
+    cut[5, 5] = UNIDENTIFIED  # the corner is gone: (4, 5) and (5, 4) still touch diagonally
+    np.testing.assert_array_equal(np.argwhere(enclosure_fill(cut)).min(axis=0), [2, 2])
+    assert enclosure_fill(cut).sum() == 9
+    gap = m.copy()
+    gap[3, 5] = UNIDENTIFIED  # a gap in a side: the inside leaks out
+    assert not enclosure_fill(gap).any()
+
+
+def test_identified_cells_inside_are_never_filled_but_do_not_open_the_loop():
+    m = ring_map(15.0)
+    m[28:32, 28:32] = IDENTIFIED
+    fill = enclosure_fill(m)
+    assert fill.any() and not fill[28:32, 28:32].any()
+
+
+def test_an_obstacle_on_the_map_border_is_not_filled():
+    m = np.zeros((20, 20), dtype=np.int8)
+    m[5, :10] = m[:6, 9] = OCCUPIED  # closed only by the border
+    assert not enclosure_fill(m).any()
+
+
+# ----------------------------------------------------------------------------- traces
+
+
+U = ((-20.0, -20.0), (20.0, -20.0), (20.0, 20.0), (4.0, 20.0), (4.0, -5.0), (-4.0, -5.0),
+     (-4.0, 20.0), (-20.0, 20.0))  # fmt: skip
+"""A U with a notch 8 m wide and 25 m deep (narrower than 2 d_o = 12)."""
+
+
+def dense_boundary(verts, step: float = 0.3) -> np.ndarray:
+    v = np.asarray(verts, float)
+    out = []
+    for a, b in zip(v, np.roll(v, -1, axis=0), strict=True):
+        k = max(int(np.linalg.norm(b - a) / step), 1)
+        out.append(a + np.linspace(0, 1, k, endpoint=False)[:, None] * (b - a))
+    return np.concatenate(out + [v[:1]])
+
+
+def test_a_dense_trace_closes_and_fills_the_polygon():
+    w = world_of(U)
+    trace = dense_boundary(U)
+    barrier = trace_cells(trace, w.grid, max_gap=1.0)
+    m = np.where(barrier, OCCUPIED, UNIDENTIFIED).astype(np.int8)
+    fill = enclosure_fill(m)
+    inside = w.truth == -1
+    assert not fill[~inside].any()  # the notch is outside the traced loop: never filled
+    assert fill.sum() >= 0.9 * (inside & ~barrier).sum()
+
+
+def test_a_trace_that_skips_the_notch_leaves_a_gap():
+    """An agent outside the notch senses its two mouth corners only: the jump stays open."""
+    w = world_of(U)
+    outline = ((-20.0, -20.0), (20.0, -20.0), (20.0, 20.0), (4.0, 20.0), (-4.0, 20.0),
+               (-20.0, 20.0))  # fmt: skip
+    trace = dense_boundary(outline)
+    # Remove the samples across the mouth: the closest point jumps from (4, 20) to (-4, 20).
+    across = (np.abs(trace[:, 0]) < 4.0) & (trace[:, 1] == 20.0)
+    trace = trace[~across]
+    barrier = trace_cells(trace, w.grid, max_gap=2.0)
+    m = np.where(barrier, OCCUPIED, UNIDENTIFIED).astype(np.int8)
+    assert not enclosure_fill(m).any()  # open loop: no fill, never a wrong one
+    closed = trace_cells(trace, w.grid, max_gap=10.0)  # a gap allowed across the mouth
+    fill = enclosure_fill(np.where(closed, OCCUPIED, UNIDENTIFIED).astype(np.int8))
+    assert fill[w.truth == 1].any()  # ... fills the notch: why max_gap must stay small
+
+
+def test_trace_cells_holds_every_point_and_is_8_connected():
+    g = World(WorldConfig()).grid
+    rng = np.random.default_rng(0)
+    pts = np.cumsum(rng.normal(0, 0.7, (200, 2)), axis=0)
+    cells = trace_cells(pts, g, max_gap=np.inf)
+    r, c = g.cell_of(pts)
+    assert cells[r, c].all()
+    _, count = ndimage.label(cells, structure=np.ones((3, 3)))
+    assert count == 1
+
+
+# ----------------------------------------------------------------------------- reachability
+
+
+def test_open_area_has_no_unreachable_free_cells():
+    w = World(WorldConfig(obstacles=()))
+    assert not unreachable_free_in(w, 6.0, 10.0).any()
+
+
+def test_a_deep_narrow_notch_is_unreachable_but_a_wide_bay_is_not():
+    w = world_of(U)
+    un = unreachable_free_in(w, 6.0, 10.0)
+    xx, yy = np.meshgrid(w.grid.xc, w.grid.yc)
+    notch = (np.abs(xx) < 4) & (yy > -5) & (yy < 20)
+    assert un.any() and not un[~notch].any()
+    # A centre can come to (0, 20 + sqrt(6^2 - 4^2)) = (0, 24.5) above the mouth, so the
+    # notch is sensed down to y ~ 14.5 and unreachable below.
+    assert not un[notch & (yy > 16)].any()
+    assert un[notch & (yy < 14)].all()
+    wide = ((-20.0, -20.0), (20.0, -20.0), (20.0, 20.0), (14.0, 20.0), (14.0, -5.0),
+            (-14.0, -5.0), (-14.0, 20.0), (-20.0, 20.0))  # fmt: skip
+    assert not unreachable_free_in(world_of(wide), 6.0, 10.0).any()
+
+
+def test_unreachable_cells_are_free_and_far_from_reachable_ones():
+    rng = np.random.default_rng(7)
+    w = world_of(random_polygon(rng, 24, (0.0, 0.0), 5.0, 35.0))
+    g = w.grid
+    clearance = w.clearance(g.centres()).reshape(g.shape)
+    reach = reachable_cells(w.truth, g.cell, 6.0, clearance)
+    un = unreachable_free(w.truth, g.cell, 6.0, 10.0, clearance)
+    assert (w.truth[un] == 1).all()
+    centres = g.centres().reshape(*g.shape, 2)
+    rp = centres[reach]
+    for q in centres[un][:: max(1, un.sum() // 50)]:
+        assert np.hypot(*(rp - q).T).min() > 10.0
+
+
+def test_a_room_behind_a_narrow_door_is_unreachable_from_outside():
+    # A square room (30 m) whose door is 8 m wide: agents that start outside never enter.
+    ring = ((-20.0, -20.0), (20.0, -20.0), (20.0, 20.0), (4.0, 20.0), (4.0, 16.0),
+            (16.0, 16.0), (16.0, -16.0), (-16.0, -16.0), (-16.0, 16.0), (-4.0, 16.0),
+            (-4.0, 20.0), (-20.0, 20.0))  # fmt: skip
+    w = world_of(ring)
+    xx, yy = np.meshgrid(w.grid.xc, w.grid.yc)
+    room = (np.abs(xx) < 15) & (np.abs(yy) < 15)
+    from_outside = unreachable_free_in(w, 6.0, 10.0, starts=np.array([[-40.0, -40.0]]))
+    from_inside = unreachable_free_in(w, 6.0, 10.0, starts=np.array([[0.0, 0.0]]))
+    assert from_outside[room].all()
+    assert not from_inside[room].any() and from_inside[np.abs(xx) > 30].all()
+    assert not unreachable_free_in(w, 6.0, 10.0)[room].any()  # no starts: every region counts
