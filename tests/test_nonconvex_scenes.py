@@ -1,0 +1,94 @@
+"""experiments/nonconvex_scenes.py: every family loads, validates and keeps its gaps."""
+
+from __future__ import annotations
+
+import importlib.util
+import itertools
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import des_swarm as ds
+from des_swarm.config import ObstacleSpec, WorldConfig
+from des_swarm.model.world import World
+
+PATH = Path(__file__).parents[1] / "experiments" / "nonconvex_scenes.py"
+_spec = importlib.util.spec_from_file_location("nonconvex_scenes", PATH)
+scenes = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(scenes)
+
+SEEDS = (0, 1, 2)
+
+
+def alone(ob: ObstacleSpec, extent: float) -> World:
+    h = extent / 2
+    return World(WorldConfig(x_range=(-h, h), y_range=(-h, h), cell_size=1.0, obstacles=(ob,)))
+
+
+def boundary_samples(ob: ObstacleSpec, step: float = 0.05) -> np.ndarray:
+    """Points on an obstacle's boundary, every ``step`` metres."""
+    if ob.kind == "circle":
+        a = np.linspace(0, 2 * np.pi, int(2 * np.pi * ob.radius / step), endpoint=False)
+        return np.column_stack([np.cos(a), np.sin(a)]) * ob.radius + ob.center
+    v = np.array(ob.vertices)
+    out = []
+    for a, b in zip(v, np.roll(v, -1, axis=0), strict=True):
+        k = max(int(np.linalg.norm(b - a) / step), 1)
+        out.append(a + np.linspace(0, 1, k, endpoint=False)[:, None] * (b - a))
+    return np.concatenate(out)
+
+
+@pytest.mark.parametrize("family, seed", list(itertools.product(scenes.FAMILIES, SEEDS)))
+def test_scene_loads_and_keeps_its_gaps(family, seed, tmp_path):
+    out = tmp_path / "scene.toml"
+    scenes.main([family, "--seed", str(seed), "--out", str(out)])
+    cfg = ds.load(out)
+    obs = cfg.world.obstacles
+    assert len(obs) == 4
+    assert sum(o.kind == "circle" for o in obs) == 1
+    world = World(cfg.world)
+    nonconvex = [k for k, o in enumerate(obs) if o.kind == "polygon"][:2]
+    poly_index = {k: j for j, k in enumerate(k for k, o in enumerate(obs) if o.kind == "polygon")}
+    if family not in ("blob", "mixed"):
+        assert not world.convex[[poly_index[k] for k in nonconvex]].any()
+    assert world.convex[poly_index[3]]  # the convex polygon
+    # Gaps, with the world's own geometry: each obstacle's boundary against every other one.
+    worlds = [alone(o, 100.0) for o in obs]
+    for i, j in itertools.permutations(range(4), 2):
+        d = worlds[j].clearance(boundary_samples(obs[i]))
+        assert d.min() >= 12.0 - 1e-6, (i, j, d.min())
+    (x0, y0), (x1, y1) = world.bounds
+    for o in obs:
+        s = boundary_samples(o)
+        assert (
+            np.minimum.reduce([s[:, 0] - x0, x1 - s[:, 0], s[:, 1] - y0, y1 - s[:, 1]]).min() >= 12
+        )
+    assert world.truth.min() == -1 and (world.truth == 1).mean() > 0.5
+
+
+def test_same_seed_same_scene_and_seeds_differ():
+    assert scenes.scene("mixed", 4) == scenes.scene("mixed", 4)
+    assert scenes.scene("mixed", 4) != scenes.scene("mixed", 5)
+    assert scenes.scene("L", 4) != scenes.scene("U", 4)
+
+
+def test_config_is_validated_and_runs():
+    cfg = scenes.config("U", 1).replace({"sim.t_max": 0.5})
+    r = ds.run(cfg, seed=0)
+    assert r.summary["sim_time"] == 0.5
+
+
+def test_larger_area_and_more_obstacles():
+    tables = scenes.scene("star", 2, extent=200.0, nonconvex=5, convex=4)
+    cfg = ds.config.from_dict(
+        {"world": {"x_range": [-100.0, 100.0], "y_range": [-100.0, 100.0], "obstacles": tables}}
+    )
+    assert len(cfg.world.obstacles) == 9
+
+
+def test_unknown_family_and_no_room_are_refused():
+    with pytest.raises(ValueError, match="family 'Z'.*allowed: L, U"):
+        scenes.scene("Z", 0)
+    with pytest.raises(RuntimeError, match="no room"):
+        scenes.scene("U", 0, extent=60.0, nonconvex=4, attempts=2, tries=20)
