@@ -92,3 +92,17 @@ def test_unknown_family_and_no_room_are_refused():
         scenes.scene("Z", 0)
     with pytest.raises(RuntimeError, match="no room"):
         scenes.scene("U", 0, extent=60.0, nonconvex=4, attempts=2, tries=20)
+
+
+def test_probe_runs_and_rereads_its_runs_alike(tmp_path, capsys):
+    spec = importlib.util.spec_from_file_location(
+        "nonconvex_probe", PATH.with_name("nonconvex_probe.py")
+    )
+    probe = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(probe)
+    probe.main(["--families", "U", "--t-max", "3", "--max-gap", "2", "inf", "--out", str(tmp_path)])
+    live = capsys.readouterr().out.splitlines()
+    probe.main(["--from-runs", str(tmp_path), "--max-gap", "2", "inf"])
+    again = capsys.readouterr().out.splitlines()
+    assert live == again and len(live) == 2
+    assert live[0].split()[:3] == ["family", "seed", "reach_cov"]
