@@ -7,6 +7,7 @@ import math
 import tomllib
 import typing
 
+import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -19,6 +20,7 @@ from des_swarm.config import (
     load,
     parse_overrides,
     parse_value,
+    polygon_defects,
     reference,
 )
 
@@ -484,3 +486,21 @@ def test_control_config_defaults_are_validated_like_loaded_values():
     with pytest.raises(ConfigError, match="control.d_a"):
         from_dict({"control": {"d_a": 0.0}})
     assert ControlConfig().d_a == 12.0
+
+
+@settings(max_examples=50, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), n=st.integers(5, 30))
+def test_random_simple_polygons_pass_and_reordered_convex_ones_fail(seed, n):
+    rng = np.random.default_rng(seed)
+    a = np.sort(rng.uniform(0, 2 * math.pi, n))
+    a = a[np.diff(np.concatenate([a, [a[0] + 2 * math.pi]])) > 1e-2]
+    if len(a) < 5:
+        return
+    r = rng.uniform(3.0, 20.0, len(a))
+    star_shaped = np.column_stack([r * np.cos(a), r * np.sin(a)]).round(6)
+    assert polygon_defects(tuple(map(tuple, star_shaped))) == []
+    convex = np.column_stack([20 * np.cos(a), 20 * np.sin(a)])
+    swapped = convex.copy()
+    swapped[[0, 2]] = swapped[[2, 0]]  # points in convex position: only the hull order is simple
+    found = polygon_defects(tuple(map(tuple, swapped)))
+    assert found and all("meet" in f for f in found)

@@ -230,3 +230,26 @@ def test_segments_through_vertices_and_along_edges():
         True,  # starts inside
     ]
     np.testing.assert_array_equal(w.segments_blocked(a.astype(float), b.astype(float)), expect)
+
+
+def test_vertex_turns_mark_the_reflex_corner_of_an_l():
+    w = world_of(L_SHAPE)
+    start, end = w._turns
+    # CCW vertices (0,0) (20,0) (20,8) (8,8) (8,20) (0,20): the corner (8, 8) is reflex.
+    k = [tuple(v) for v in w.polygons[0]].index((8.0, 8.0))
+    expect = np.ones(6, dtype=np.int8)
+    expect[k] = -1
+    np.testing.assert_array_equal(start[0], expect)
+    np.testing.assert_array_equal(end[0], np.roll(expect, -1))
+
+
+def test_straight_vertices_keep_the_sign_exact():
+    square = ((0.0, 0.0), (5.0, 0.0), (10.0, 0.0), (10.0, 10.0), (0.0, 10.0))  # (5, 0) straight
+    notched = ((0.0, 0.0), (5.0, 0.0), (10.0, 0.0), (10.0, 10.0), (6.0, 10.0), (5.0, 4.0),
+               (4.0, 10.0), (0.0, 10.0))  # fmt: skip
+    for verts in (square, notched):
+        w = world_of(verts)
+        p = np.array([[5.0, 1.0], [5.0, -1.0], [5.0, 3.0], [5.0, 6.0]])
+        np.testing.assert_array_equal(
+            w.contacts(p).distance[:, 0] < 0, winding(verts, p[:, 0], p[:, 1]) != 0
+        )
