@@ -6,7 +6,7 @@ from pathlib import Path
 import pytest
 
 import des_swarm as ds
-from des_swarm.study import experiment, tuning
+from des_swarm.study import experiment, study, tuning
 
 FILES = sorted((Path(__file__).parents[1] / "experiments").rglob("*.toml"))
 
@@ -14,7 +14,9 @@ FILES = sorted((Path(__file__).parents[1] / "experiments").rglob("*.toml"))
 @pytest.mark.parametrize("path", FILES, ids=[p.name for p in FILES])
 def test_shipped_file_loads_and_runs(path):
     data = tomllib.loads(path.read_text())
-    if "space" in data:
+    if "parts" in data:
+        assert study.load(path).parts and study.load(path, quick=True).parts
+    elif "space" in data:
         assert tuning.load(path).space
     elif "factors" in data:
         assert experiment.load(path).runs()

@@ -1,6 +1,7 @@
 """The exploration area: cell grid, obstacles, walls and the ground truth.
 
-Obstacles are circles and convex polygons. The world answers the one
+Obstacles are circles and simple polygons, convex or not (the non-convex
+kernels are in :mod:`des_swarm.model.polygons`). The world answers the one
 geometric question the agents' range sensors ask: the closest point of each
 obstacle (the "beta-agent" of Olfati-Saber 2006, docs/design.md), vectorised
 over obstacles and edges. The area's edges, known a priori (paper Sec. 3),
@@ -14,6 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..config import ConfigError, WorldConfig
+from . import polygons as poly
 
 WALL = -1
 """Obstacle id reported for the area's walls."""
@@ -136,6 +138,11 @@ class World:
         self.circle_radii = np.array([o.radius for o in circles], dtype=float)
         self.polygons = [_ccw(np.array(o.vertices, dtype=float)) for o in polys]
         self._edges = _padded_edges(self.polygons)
+        # Convex polygons keep the half-plane fast paths; the others use polygons.py.
+        self.convex = np.array([poly.is_convex(v) for v in self.polygons], dtype=bool)
+        self._valid = poly.valid_edges([len(v) for v in self.polygons], self._edges[0].shape[1])
+        self._nonconvex = np.flatnonzero(~self.convex)
+        self._turns = poly.vertex_turns(*self._edges, self._valid)
         # Bounding circles of the polygons, for the broad phase of contacts().
         self._bound_c = np.array([v.mean(axis=0) for v in self.polygons]).reshape(-1, 2)
         self._bound_r = np.array(
@@ -160,12 +167,25 @@ class World:
         for k, (c, r) in enumerate(zip(self.circle_centres, self.circle_radii, strict=True)):
             which[(x - c[0]) ** 2 + (y - c[1]) ** 2 < r * r] = self._circle_ids[k]
         for k, verts in enumerate(self.polygons):
+            if not self.convex[k]:
+                which[self._inside_nonconvex(x, y, k)] = self._poly_ids[k]
+                continue
             a, b = verts, np.roll(verts, -1, axis=0)
             cross = (b[:, 0] - a[:, 0]) * (y[..., None] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (
                 x[..., None] - a[:, 0]
             )
             which[np.all(cross > 0, axis=-1)] = self._poly_ids[k]
         return which
+
+    def _inside_nonconvex(self, x: np.ndarray, y: np.ndarray, k: int) -> np.ndarray:
+        """Points strictly inside non-convex polygon ``k`` (crossing number within its box)."""
+        lo, hi = self.polygons[k].min(axis=0), self.polygons[k].max(axis=0)
+        box = (x > lo[0]) & (x < hi[0]) & (y > lo[1]) & (y < hi[1])
+        out = np.zeros(x.shape, dtype=bool)
+        if box.any():
+            a, d = self._edges[0][k : k + 1], self._edges[1][k : k + 1]
+            out[box] = poly.contains(x[box], y[box], a, d, self._valid[k : k + 1])[:, 0]
+        return out
 
     def _ground_truth(self) -> np.ndarray:
         """-1 for cells whose centre lies inside an obstacle, 1 elsewhere (int8, grid shape)."""
@@ -208,7 +228,7 @@ class World:
             if len(rows) < n:
                 point[:, s], normal[:, s], dist[:, s] = np.nan, np.nan, bound
             if len(rows):
-                q, a, dd = _closest_on_polygons(p[rows], *self._edges)
+                q, a, dd = _closest_on_polygons(p[rows], *self._edges, self._turns)
                 point[rows, s], normal[rows, s], dist[rows, s] = q, a, dd
         if self.n_walls:
             (x0, y0), (x1, y1) = self.bounds
@@ -230,7 +250,9 @@ class World:
             d = np.linalg.norm(p[:, None, :] - self.circle_centres[None], axis=2)
             best = np.minimum(best, (d - self.circle_radii).min(axis=1))
         if self.polygons:
-            best = np.minimum(best, _closest_on_polygons(p, *self._edges)[2].min(axis=1))
+            best = np.minimum(
+                best, _closest_on_polygons(p, *self._edges, self._turns)[2].min(axis=1)
+            )
         return best
 
     # -- line of sight ------------------------------------------------------------------
@@ -239,8 +261,9 @@ class World:
 
         Circles: the segment's closest point to the centre lies strictly inside.
         Convex polygons: Cyrus-Beck clipping of the segment against the edges'
-        half-planes leaves a piece of positive length. Touching a boundary does
-        not block; walls never do (both ends lie inside the area).
+        half-planes leaves a piece of positive length. Non-convex polygons:
+        :func:`des_swarm.model.polygons.segments_through`. Touching a boundary
+        does not block; walls never do (both ends lie inside the area).
         """
         a, b = np.atleast_2d(a).astype(float), np.atleast_2d(b).astype(float)
         blocked = np.zeros(len(a), dtype=bool)
@@ -251,8 +274,10 @@ class World:
             t = np.clip((rel * d[:, None]).sum(axis=2) / dd[:, None], 0.0, 1.0)
             gap = rel - t[..., None] * d[:, None]
             blocked |= ((gap * gap).sum(axis=2) < self.circle_radii**2).any(axis=1)
-        if self.polygons:
+        if self.convex.any():
             starts, edges = self._edges  # (P, E, 2), counter-clockwise
+            if not self.convex.all():
+                starts, edges = starts[self.convex], edges[self.convex]
             outward = np.stack([edges[..., 1], -edges[..., 0]], axis=-1)
             f0 = ((a[:, None, None] - starts) * outward).sum(axis=3)  # (m, P, E): <= 0 inside
             g = (d[:, None, None] * outward).sum(axis=3)
@@ -262,6 +287,11 @@ class World:
             t_out = np.where(g > 0, t, np.inf).min(axis=2).clip(max=1.0)
             parallel_out = ((g == 0) & (f0 >= 0)).any(axis=2)
             blocked |= ((t_out - t_in > 1e-12) & ~parallel_out).any(axis=1)
+        if len(nc := self._nonconvex):
+            (starts, edges), valid = self._edges, self._valid
+            blocked |= poly.segments_through(
+                a, b, starts[nc], edges[nc], valid[nc], self._bound_c[nc], self._bound_r[nc]
+            ).any(axis=1)
         return blocked
 
     # -- placement ----------------------------------------------------------------------
@@ -339,14 +369,21 @@ def _padded_edges(polygons: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _closest_on_polygons(
-    p: np.ndarray, a: np.ndarray, d: np.ndarray
+    p: np.ndarray, a: np.ndarray, d: np.ndarray, turns: tuple[np.ndarray, np.ndarray]
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Closest boundary point, outward unit normal and signed distance per convex polygon.
+    """Closest boundary point, outward unit normal and signed distance per polygon.
+
+    The closest point over all edges is exact for any simple polygon, convex or
+    not; whether the position is inside follows from the closest feature
+    (:func:`des_swarm.model.polygons.inside_by_feature`), at the cost of a few
+    gathers once the closest edge is known.
 
     Args:
         p: Positions, shape (n, 2).
         a: Edge starts, shape (P, E, 2).
         d: Edge vectors, shape (P, E, 2).
+        turns: Kinds (P, E) of the vertex at each edge's start and end
+            (:func:`des_swarm.model.polygons.vertex_turns`).
 
     Returns:
         Points (n, P, 2), normals (n, P, 2), signed distances (n, P), negative inside.
@@ -359,7 +396,11 @@ def _closest_on_polygons(
     flat = np.argmin(dist2, axis=2).ravel() + e * np.arange(n * npoly)
     best = diff.reshape(-1, 2)[flat].reshape(n, npoly, 2)
     dist = np.sqrt(dist2.ravel()[flat]).reshape(n, npoly)
-    cross = d[..., 0] * rel[..., 1] - d[..., 1] * rel[..., 0]
-    sign = np.where((cross > 0).all(axis=2), -1.0, 1.0)
+    edge = flat % (npoly * e)  # the closest edge, as an index into (P, E)
+    r, de = rel.reshape(-1, 2)[flat], d.reshape(-1, 2)[edge]
+    cross = de[:, 0] * r[:, 1] - de[:, 1] * r[:, 0]
+    start, end = turns
+    inside = poly.inside_by_feature(t.ravel()[flat], cross, start.ravel()[edge], end.ravel()[edge])
+    sign = np.where(inside.reshape(n, npoly) & (dist > 0), -1.0, 1.0)
     normal = best * (sign / np.maximum(dist, 1e-12))[..., None]
     return p[:, None, :] - best, normal, sign * dist
