@@ -9,7 +9,9 @@ are walls that repel agents like obstacles but are not mapped.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -38,15 +40,15 @@ class Grid:
         """(rows, columns)."""
         return (self.ny, self.nx)
 
-    @property
+    @cached_property
     def xc(self) -> np.ndarray:
-        """Cell-centre x coordinates, one per column."""
-        return self.x0 + (np.arange(self.nx) + 0.5) * self.cell
+        """Cell-centre x coordinates, one per column (read-only)."""
+        return _frozen(self.x0 + (np.arange(self.nx) + 0.5) * self.cell)
 
-    @property
+    @cached_property
     def yc(self) -> np.ndarray:
-        """Cell-centre y coordinates, one per row."""
-        return self.y0 + (np.arange(self.ny) + 0.5) * self.cell
+        """Cell-centre y coordinates, one per row (read-only)."""
+        return _frozen(self.y0 + (np.arange(self.ny) + 0.5) * self.cell)
 
     def centres(self) -> np.ndarray:
         """All cell centres ``x_{mu,nu}`` as an array of shape (rows * columns, 2), row-major."""
@@ -55,15 +57,23 @@ class Grid:
 
     def cell_of(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(rows, cols) of the cells that hold ``points`` (shape (k, 2)), clipped to the grid."""
-        pts = np.atleast_2d(points)
-        col = np.clip(((pts[:, 0] - self.x0) // self.cell).astype(np.intp), 0, self.nx - 1)
-        row = np.clip(((pts[:, 1] - self.y0) // self.cell).astype(np.intp), 0, self.ny - 1)
-        return row, col
+        pts = np.asarray(points)
+        if pts.shape == (2,):  # one point: plain floats (same floor division), no array calls
+            col = min(max(int((float(pts[0]) - self.x0) // self.cell), 0), self.nx - 1)
+            row = min(max(int((float(pts[1]) - self.y0) // self.cell), 0), self.ny - 1)
+            return np.array([row], dtype=np.intp), np.array([col], dtype=np.intp)
+        pts = np.atleast_2d(pts)
+        col = ((pts[:, 0] - self.x0) // self.cell).astype(np.intp)
+        row = ((pts[:, 1] - self.y0) // self.cell).astype(np.intp)
+        return np.minimum(np.maximum(row, 0), self.ny - 1), np.minimum(
+            np.maximum(col, 0), self.nx - 1
+        )
 
     def square(self, p: np.ndarray, half: float) -> tuple[slice, slice]:
         """Rows and columns of the cells whose centre is within ``half`` of ``p`` in x and in y."""
-        cols = self._span(p[0], half, self.x0, self.nx)
-        rows = self._span(p[1], half, self.y0, self.ny)
+        half = float(half)
+        cols = self._span(float(p[0]), half, self.x0, self.nx)
+        rows = self._span(float(p[1]), half, self.y0, self.ny)
         return rows, cols
 
     def _span(self, x: float, half: float, origin: float, n: int) -> slice:
@@ -74,8 +84,8 @@ class Grid:
         the same arithmetic as the brute-force comparison.
         """
         c = self.cell
-        k0 = max(int(np.floor((x - half - origin) / c - 0.5)), 0)
-        k1 = max(min(int(np.ceil((x + half - origin) / c - 0.5)) + 1, n), k0)
+        k0 = max(math.floor((x - half - origin) / c - 0.5), 0)
+        k1 = max(min(math.ceil((x + half - origin) / c - 0.5) + 1, n), k0)
         while k0 < k1 and abs(origin + (k0 + 0.5) * c - x) > half:
             k0 += 1
         while k1 > k0 and abs(origin + (k1 - 0.5) * c - x) > half:
@@ -85,9 +95,14 @@ class Grid:
     def window(self, p: np.ndarray, radius: float) -> tuple[slice, slice, np.ndarray]:
         """Cells whose centre lies within ``radius`` of ``p``: (row slice, col slice, mask)."""
         rows, cols = self.square(p, radius)
-        dx = self.x0 + (np.arange(cols.start, cols.stop) + 0.5) * self.cell - p[0]
-        dy = self.y0 + (np.arange(rows.start, rows.stop) + 0.5) * self.cell - p[1]
+        dx = self.xc[cols] - p[0]
+        dy = self.yc[rows] - p[1]
         return rows, cols, dy[:, None] ** 2 + dx[None, :] ** 2 <= radius * radius
+
+
+def _frozen(a: np.ndarray) -> np.ndarray:
+    a.flags.writeable = False
+    return a
 
 
 @dataclass(frozen=True)
@@ -151,6 +166,20 @@ class World:
         )
         """Obstacle index of each column of :meth:`contacts` (WALL for the walls)."""
         self.truth = self._ground_truth()
+        self._kernel_geometry = (
+            np.ascontiguousarray(self.circle_centres),
+            np.ascontiguousarray(self.circle_radii),
+            np.ascontiguousarray(self._edges[0]),
+            np.ascontiguousarray(self._edges[1]),
+            np.ascontiguousarray(self._bound_c, dtype=float),
+            np.ascontiguousarray(self._bound_r, dtype=float),
+            self.bounds,
+            bool(self.n_walls),
+        )
+
+    def kernel_geometry(self) -> tuple:
+        """The obstacles and walls as the arguments of :func:`des_swarm.model.kernels.contacts`."""
+        return self._kernel_geometry
 
     # -- ground truth -------------------------------------------------------------------
     def inside(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:

@@ -135,7 +135,8 @@ class Agent:
         self.map = InformationMap(world.grid)
         self.inbox = simpy.Store(env)
         self.radio = channel.attach(i, self.inbox)
-        self.target: np.ndarray | None = None
+        self._sleep: simpy.Event | None = None  # the controller's, while nothing needs it
+        self._target: np.ndarray | None = None
         self.target_since = 0
         self.neighbours: dict[int, targeting.Report] = {}
         self._heard: dict[int, int] = {}  # tick of the last message from each agent
@@ -203,6 +204,26 @@ class Agent:
                 proc.interrupt("agent failed")
 
     # -- helpers ------------------------------------------------------------------------
+    @property
+    def target(self) -> np.ndarray | None:
+        """The target p_i^t; setting it wakes the controller (:meth:`controller`)."""
+        return self._target
+
+    @target.setter
+    def target(self, value: np.ndarray | None) -> None:
+        self._target = value
+        self.wake(now=True)
+
+    def wake(self, now: bool) -> None:
+        """Wake a sleeping controller for its next control instant.
+
+        Args:
+            now: The current instant counts if it is a control instant (the caller
+                runs before the CONTROL phase, e.g. a target chosen in DECIDE).
+        """
+        if self._sleep is not None and not self._sleep.triggered:
+            self._sleep.succeed(now)
+
     @property
     def p(self) -> np.ndarray:
         """Own position (the agent localises itself, Sec. 3)."""
@@ -366,19 +387,30 @@ class Agent:
         """SimPy process: choose what u_gamma tracks: the target (eq. 13) or p_tt (eqs. 19-22).
 
         The force laws themselves (eqs. 9-13, 21) are evaluated for all agents at
-        once in the physics step (``Simulation.control_input``), each row from
-        that agent's own measurements and the reference set here.
+        once in the physics step (``Simulation.physics``), each row from that
+        agent's own measurements and the reference set here.
+
+        It steps every ``sim.control_period`` while its output can change: while
+        circumnavigating, while an obstacle is within d_tan, or before the first
+        target. Otherwise the reference is the fixed target and a step would
+        change nothing (``Circumnavigator.step`` in TRACK mode with no obstacle
+        within d_tan is the identity), so it sleeps until the target changes
+        (:attr:`target`) or the physics sees an obstacle within d_tan
+        (:meth:`wake`), and resumes at the next control instant: the reference
+        it sets is the same, step for step, as if it had never slept.
         """
+        env = self.env
         period = ticks(self.cfg.sim.control_period)
         state, i, nav = self.state, self.i, self.nav
-        obstacles = self.world.ident != WALL
-        columns = np.flatnonzero(obstacles)
-        yield at_phase(self.env, CONTROL)
+        sensors = self.sensors
+        obstacles = len(np.flatnonzero(self.world.ident != WALL)) > 0
+        d_tan = self.cfg.circumnavigation.d_tan
+        yield at_phase(env, CONTROL)
         while True:
-            target = self.target if self.target is not None else self.p
-            if nav is not None and len(columns):
-                c = self.sensors.contact
-                k = columns[int(np.argmin(c.distance[i, columns]))]
+            target = self._target if self._target is not None else self.p
+            if nav is not None and obstacles:
+                c = sensors.contact
+                k = int(sensors.nearest[i])
                 event = nav.step(
                     self.p,
                     self.v,
@@ -386,15 +418,26 @@ class Agent:
                     c.point[i, k],
                     float(c.distance[i, k]),
                     int(c.ident[k]),
-                    seconds(self.env.now),
+                    seconds(env.now),
                 )
                 if event is not None:
                     self._event(f"circumnavigation_{event}", nav.obstacle)
                 state.tangential[i] = nav.active
                 state.ref[i] = nav.p_tt if nav.active else target
+                busy = nav.mode != TRACK or sensors.nearest_distance[i] < d_tan
             else:
                 state.ref[i] = target
-            yield until_next(self.env, period, CONTROL)
+                busy = False
+            if busy or self._target is None:
+                yield until_next(env, period, CONTROL)
+                continue
+            self._sleep = env.event()
+            now = yield self._sleep
+            self._sleep = None
+            if now and env.now % period == 0:
+                yield at_phase(env, CONTROL)
+            else:
+                yield until_next(env, period, CONTROL)
 
     # -- radio ----------------------------------------------------------------------------------
     def beacons(self):

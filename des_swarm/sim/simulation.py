@@ -12,6 +12,7 @@ held at rest; everything else about it (its body, its frozen map) stays.
 
 from __future__ import annotations
 
+import dataclasses
 import sys
 import time
 from dataclasses import dataclass, field
@@ -24,6 +25,7 @@ from ..clock import END, PHYSICS, PhasedTimeout, at_phase, seconds, ticks, until
 from ..comm.faults import Faults
 from ..comm.radio import Channel, MessageRecord
 from ..config import Config
+from ..model import kernels
 from ..model.control import Gains, control_input
 from ..model.sensing import Sensors
 from ..model.world import World
@@ -79,7 +81,9 @@ class Simulation:
             )
         self.state = TeamState(starts)
         self.n = self.state.n
-        self.sensors = Sensors(self.world, self.state.p, self.state.v, cfg.sensing.r_s)
+        self.sensors = Sensors(
+            self.world, self.state.p, self.state.v, cfg.sensing.r_s, cfg.sensing.neighbour_range
+        )
         self.gains = Gains.from_config(cfg.control)
         self.faults = Faults(cfg.faults, self.n)
         self.channel = Channel(
@@ -158,20 +162,48 @@ class Simulation:
         )
 
     def physics(self):
-        """SimPy process: integrate eq. (6) for all agents every dt (semi-implicit Euler)."""
-        dt = self.cfg.sim.dt
+        """SimPy process: integrate eq. (6) for all agents every dt (semi-implicit Euler).
+
+        One compiled step (:func:`des_swarm.model.kernels.control_step`, the
+        arithmetic of :meth:`control_input`) updates v and p in place; a failed
+        agent is held at rest (comm/faults.py). Then the sensors measure the new
+        positions, and every agent whose nearest obstacle is now within d_tan has
+        its controller woken for the next control instant (:meth:`Agent.wake`).
+        """
+        cfg = self.cfg
+        dt = cfg.sim.dt
         period = ticks(dt)
-        state = self.state
+        state, sensors = self.state, self.sensors
+        c = sensors.contact
+        gains = np.array(dataclasses.astuple(self.gains), dtype=float)
+        step = np.zeros_like(state.p)
+        nb_range, r_s, c_n = cfg.sensing.neighbour_range, cfg.sensing.r_s, cfg.circumnavigation.c_n
+        d_tan = cfg.circumnavigation.d_tan if cfg.circumnavigation.enabled else -np.inf
+        agents = self.agents
         yield at_phase(self.env, PHYSICS)
         while True:
-            state.v += self.control_input() * dt
-            if state.failed.any():
-                state.v[state.failed] = 0.0  # a failed agent holds still (comm/faults.py)
-            step = state.v * dt
-            state.p += step
+            kernels.control_step(
+                state.p,
+                state.v,
+                state.ref,
+                state.tangential,
+                state.failed,
+                c.point,
+                c.normal,
+                c.distance,
+                c.mu,
+                gains,
+                nb_range,
+                r_s,
+                c_n,
+                dt,
+                step,
+            )
             self.steps += 1
-            self.sensors.refresh()
+            sensors.refresh()
             self.recorder.after_step(step)
+            for i in np.flatnonzero(sensors.nearest_distance < d_tan).tolist():
+                agents[i].wake(now=False)
             yield until_next(self.env, period, PHYSICS)
 
     def _progress(self):

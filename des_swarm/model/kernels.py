@@ -1,0 +1,350 @@
+"""Compiled kernels of the physics step: contacts, neighbours, control law, integration.
+
+The same arithmetic as the array functions of :mod:`des_swarm.model.world`
+(``World.contacts``) and :mod:`des_swarm.model.control` (``control_input``),
+written as loops over agents and compiled once by numba (``cache=True``, so
+later processes load the machine code from ``__pycache__``). The array
+functions stay the reference: ``tests/test_kernels.py`` checks that both give
+the same numbers. The loops visit the terms of each agent's sums in the order
+the array code adds them (neighbours and obstacle columns by ascending index),
+so the two agree to rounding of the elementary functions.
+
+Neighbour queries go through a cell list (cells of side ``neighbour_range``,
+agents sorted by cell, each agent looks at the 3 x 3 cells round its own), so
+one step costs O(n) at constant density instead of the (n, n) distance matrix.
+Small teams (:data:`BRUTE_FORCE`) use the plain double loop.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+BRUTE_FORCE = 48
+"""Teams up to this size test every pair: cheaper than sorting them into cells."""
+
+
+@njit(cache=True)
+def _cells(p, size):
+    """Cell list: agents sorted by cell; returns (order, start, ncx, ncy, x0, y0, size).
+
+    ``order[start[c]:start[c + 1]]`` are the agents in cell c (row-major). The
+    cell side is at least ``size`` and grows if the grid would exceed 4 n cells.
+    """
+    n = p.shape[0]
+    x0 = p[0, 0]
+    y0 = p[0, 1]
+    x1 = x0
+    y1 = y0
+    for i in range(1, n):
+        x0 = min(x0, p[i, 0])
+        x1 = max(x1, p[i, 0])
+        y0 = min(y0, p[i, 1])
+        y1 = max(y1, p[i, 1])
+    size = max(size, 1e-9)
+    while (int((x1 - x0) / size) + 1) * (int((y1 - y0) / size) + 1) > 4 * n + 16:
+        size *= 2.0
+    ncx = int((x1 - x0) / size) + 1
+    ncy = int((y1 - y0) / size) + 1
+    cell = np.empty(n, dtype=np.int64)
+    count = np.zeros(ncx * ncy + 1, dtype=np.int64)
+    for i in range(n):
+        cx = min(int((p[i, 0] - x0) / size), ncx - 1)
+        cy = min(int((p[i, 1] - y0) / size), ncy - 1)
+        cell[i] = cy * ncx + cx
+        count[cell[i] + 1] += 1
+    for c in range(ncx * ncy):
+        count[c + 1] += count[c]
+    start = count.copy()
+    order = np.empty(n, dtype=np.int64)
+    fill = count[:-1].copy()
+    for i in range(n):  # ascending i within each cell
+        order[fill[cell[i]]] = i
+        fill[cell[i]] += 1
+    return order, start, ncx, ncy, x0, y0, size
+
+
+@njit(cache=True)
+def _neighbours(p, i, r2, order, start, ncx, ncy, x0, y0, size, buf):
+    """Agents j != i with ``||p_j - p_i||^2 < r2``, ascending, into ``buf``; returns the count."""
+    cx = min(int((p[i, 0] - x0) / size), ncx - 1)
+    cy = min(int((p[i, 1] - y0) / size), ncy - 1)
+    m = 0
+    for yy in range(max(cy - 1, 0), min(cy + 2, ncy)):
+        for xx in range(max(cx - 1, 0), min(cx + 2, ncx)):
+            c = yy * ncx + xx
+            for s in range(start[c], start[c + 1]):
+                j = order[s]
+                if j == i:
+                    continue
+                dx = p[j, 0] - p[i, 0]
+                dy = p[j, 1] - p[i, 1]
+                if dx * dx + dy * dy < r2:
+                    buf[m] = j
+                    m += 1
+    # insertion sort: the array code sums the pairs by ascending j
+    for a in range(1, m):
+        x = buf[a]
+        b = a - 1
+        while b >= 0 and buf[b] > x:
+            buf[b + 1] = buf[b]
+            b -= 1
+        buf[b + 1] = x
+    return m
+
+
+@njit(cache=True)
+def min_pair_distance2(p, r):
+    """Smallest squared distance between two agents (inf for fewer than two)."""
+    n = p.shape[0]
+    best = np.inf
+    if n < 2:
+        return best
+    if n > BRUTE_FORCE:
+        order, start, ncx, ncy, x0, y0, size = _cells(p, r)
+        buf = np.empty(n, dtype=np.int64)
+        for i in range(n):
+            m = _neighbours(p, i, r * r, order, start, ncx, ncy, x0, y0, size, buf)
+            for a in range(m):
+                j = buf[a]
+                dx = p[j, 0] - p[i, 0]
+                dy = p[j, 1] - p[i, 1]
+                best = min(best, dx * dx + dy * dy)
+        if best < np.inf:
+            return best
+    for i in range(n):  # small team, or no pair within r: every pair
+        for j in range(i + 1, n):
+            dx = p[j, 0] - p[i, 0]
+            dy = p[j, 1] - p[i, 1]
+            best = min(best, dx * dx + dy * dy)
+    return best
+
+
+@njit(cache=True)
+def contacts(p, cc, cr, ea, ed, bc, br, bounds, walls, cutoff, point, normal, dist, mu):
+    """``World.contacts`` into preallocated (n, k, ...) arrays (columns: circles, polygons, walls).
+
+    ``ea``, ``ed``: padded polygon edge starts and vectors (P, E, 2); ``bc``, ``br``:
+    the polygons' bounding circles (broad phase: an agent farther than ``cutoff``
+    from every one gets their lower bounds and NaN points).
+    """
+    n = p.shape[0]
+    nc = cr.shape[0]
+    npoly = ea.shape[0]
+    ne = ea.shape[1]
+    for i in range(n):
+        px = p[i, 0]
+        py = p[i, 1]
+        for k in range(nc):
+            dx = px - cc[k, 0]
+            dy = py - cc[k, 1]
+            nd = math.sqrt(dx * dx + dy * dy)
+            ax = dx / nd
+            ay = dy / nd
+            normal[i, k, 0] = ax
+            normal[i, k, 1] = ay
+            point[i, k, 0] = cc[k, 0] + ax * cr[k]
+            point[i, k, 1] = cc[k, 1] + ay * cr[k]
+            dist[i, k] = nd - cr[k]
+            mu[i, k] = cr[k] / nd
+        if npoly:
+            near = False
+            for q in range(npoly):
+                dx = px - bc[q, 0]
+                dy = py - bc[q, 1]
+                if math.sqrt(dx * dx + dy * dy) - br[q] < cutoff:
+                    near = True
+            for q in range(npoly):
+                col = nc + q
+                mu[i, col] = 1.0
+                if not near:
+                    dx = px - bc[q, 0]
+                    dy = py - bc[q, 1]
+                    point[i, col, 0] = np.nan
+                    point[i, col, 1] = np.nan
+                    normal[i, col, 0] = np.nan
+                    normal[i, col, 1] = np.nan
+                    dist[i, col] = math.sqrt(dx * dx + dy * dy) - br[q]
+                    continue
+                best = np.inf
+                bx = 0.0
+                by = 0.0
+                inside = True
+                for e in range(ne):
+                    rx = px - ea[q, e, 0]
+                    ry = py - ea[q, e, 1]
+                    vx = ed[q, e, 0]
+                    vy = ed[q, e, 1]
+                    t = (rx * vx + ry * vy) / (vx * vx + vy * vy)
+                    t = min(max(t, 0.0), 1.0)
+                    fx = rx - t * vx
+                    fy = ry - t * vy
+                    d2 = fx * fx + fy * fy
+                    if d2 < best:  # first minimum, as argmin
+                        best = d2
+                        bx = fx
+                        by = fy
+                    if not vx * ry - vy * rx > 0:
+                        inside = False
+                d = math.sqrt(best)
+                sign = -1.0 if inside else 1.0
+                scale = sign / max(d, 1e-12)
+                point[i, col, 0] = px - bx
+                point[i, col, 1] = py - by
+                normal[i, col, 0] = bx * scale
+                normal[i, col, 1] = by * scale
+                dist[i, col] = sign * d
+        if walls:
+            w = nc + npoly
+            for k in range(4):
+                point[i, w + k, 0] = px
+                point[i, w + k, 1] = py
+                normal[i, w + k, 0] = 0.0
+                normal[i, w + k, 1] = 0.0
+                mu[i, w + k] = 1.0
+            point[i, w, 0] = bounds[0, 0]
+            point[i, w + 1, 0] = bounds[1, 0]
+            point[i, w + 2, 1] = bounds[0, 1]
+            point[i, w + 3, 1] = bounds[1, 1]
+            normal[i, w, 0] = 1.0
+            normal[i, w + 1, 0] = -1.0
+            normal[i, w + 2, 1] = 1.0
+            normal[i, w + 3, 1] = -1.0
+            dist[i, w] = px - bounds[0, 0]
+            dist[i, w + 1] = bounds[1, 0] - px
+            dist[i, w + 2] = py - bounds[0, 1]
+            dist[i, w + 3] = bounds[1, 1] - py
+
+
+@njit(cache=True)
+def nearest_obstacle(dist, columns, out_k, out_d):
+    """Per agent, the obstacle column (among ``columns``) with the smallest distance (first)."""
+    for i in range(dist.shape[0]):
+        best = np.inf
+        kk = -1
+        for c in columns:
+            if kk < 0 or dist[i, c] < best:
+                best = dist[i, c]
+                kk = c
+        out_k[i] = kk
+        out_d[i] = best
+
+
+@njit(cache=True)
+def _bump(z, h):
+    s = min(max((z - h) / (1.0 - h), 0.0), 1.0)
+    return 0.5 * (1.0 + math.cos(math.pi * s))
+
+
+@njit(cache=True)
+def _phi(z, d, h):
+    x = z - d
+    return _bump(z / d, h) * (x / math.sqrt(1.0 + x * x) - 1.0)
+
+
+@njit(cache=True)
+def _bounded(ux, uy, u_max):
+    norm = math.hypot(ux, uy)
+    s = min(1.0, u_max / max(norm, 1e-300))
+    return ux * s, uy * s
+
+
+@njit(cache=True)
+def control_step(
+    p, v, ref, tangential, failed, point, normal, dist, mu, gains, nb_range, r_s, c_n, dt, step
+):
+    """One semi-implicit Euler step of eq. (6) for every agent, in place.
+
+    ``u_i = u_alpha + u_beta + u_gamma`` exactly as ``control.control_input``;
+    then ``v += u dt`` (failed agents held at rest), ``step = v dt``, ``p += step``.
+    ``gains``: eps, h_alpha, h_beta, d_alpha, d_beta, r_alpha, c1_alpha, c2_alpha,
+    c1_beta, c2_beta, c1_gamma, c2_gamma, u_max (the fields of ``Gains``, in order).
+    """
+    eps, h_a, h_b, d_a, d_b, r_a = gains[0], gains[1], gains[2], gains[3], gains[4], gains[5]
+    c1a, c2a, c1b, c2b, c1g, c2g, u_max = (
+        gains[6],
+        gains[7],
+        gains[8],
+        gains[9],
+        gains[10],
+        gains[11],
+        gains[12],
+    )
+    n = p.shape[0]
+    k = dist.shape[1]
+    r2 = nb_range * nb_range
+    u = np.empty((n, 2))
+    buf = np.empty(n, dtype=np.int64)
+    brute = n <= BRUTE_FORCE
+    if not brute:
+        order, start, ncx, ncy, x0, y0, size = _cells(p, nb_range)
+    for i in range(n):
+        if brute:
+            m = 0
+            for j in range(n):
+                if j != i:
+                    dx = p[j, 0] - p[i, 0]
+                    dy = p[j, 1] - p[i, 1]
+                    if dx * dx + dy * dy < r2:
+                        buf[m] = j
+                        m += 1
+        else:
+            m = _neighbours(p, i, r2, order, start, ncx, ncy, x0, y0, size, buf)
+        ax = 0.0
+        ay = 0.0
+        for a in range(m):  # eq. (9)
+            j = buf[a]
+            zx = p[j, 0] - p[i, 0]
+            zy = p[j, 1] - p[i, 1]
+            zs = (math.sqrt(1.0 + eps * (zx * zx + zy * zy)) - 1.0) / eps
+            den = 1.0 + eps * zs
+            f1 = c1a * _phi(zs, d_a, h_a)
+            f2 = c2a * _bump(zs / r_a, h_a)
+            ax += f1 * (zx / den) + f2 * (v[j, 0] - v[i, 0])
+            ay += f1 * (zy / den) + f2 * (v[j, 1] - v[i, 1])
+        bx = 0.0
+        by = 0.0
+        for c in range(k):  # eq. (10), the points within r_s
+            if not dist[i, c] < r_s:
+                continue
+            along = normal[i, c, 0] * v[i, 0] + normal[i, c, 1] * v[i, 1]
+            hx = mu[i, c] * (v[i, 0] - along * normal[i, c, 0])
+            hy = mu[i, c] * (v[i, 1] - along * normal[i, c, 1])
+            zx = point[i, c, 0] - p[i, 0]
+            zy = point[i, c, 1] - p[i, 1]
+            zs = (math.sqrt(1.0 + eps * (zx * zx + zy * zy)) - 1.0) / eps
+            den = 1.0 + eps * zs
+            f1 = c1b * _phi(zs, d_b, h_b)
+            f2 = c2b * _bump(zs / d_b, h_b)
+            bx += f1 * (zx / den) + f2 * (hx - v[i, 0])
+            by += f1 * (zy / den) + f2 * (hy - v[i, 1])
+        if tangential[i]:  # eq. (21)
+            dx = p[i, 0] - ref[i, 0]
+            dy = p[i, 1] - ref[i, 1]
+            norm = max(math.hypot(dx, dy), 1e-12)
+            gx, gy = _bounded(
+                -c1g * c_n * dx / norm - c2g * v[i, 0],
+                -c1g * c_n * dy / norm - c2g * v[i, 1],
+                u_max,
+            )
+        else:  # eq. (13)
+            gx, gy = _bounded(
+                -c1g * (p[i, 0] - ref[i, 0]) - c2g * v[i, 0],
+                -c1g * (p[i, 1] - ref[i, 1]) - c2g * v[i, 1],
+                u_max,
+            )
+        u[i, 0] = ax + bx + gx
+        u[i, 1] = ay + by + gy
+    for i in range(n):
+        if failed[i]:
+            v[i, 0] = 0.0
+            v[i, 1] = 0.0
+        else:
+            v[i, 0] += u[i, 0] * dt
+            v[i, 1] += u[i, 1] * dt
+        step[i, 0] = v[i, 0] * dt
+        step[i, 1] = v[i, 1] * dt
+        p[i, 0] += step[i, 0]
+        p[i, 1] += step[i, 1]
