@@ -239,7 +239,10 @@ class RadioConfig:
     ``mtu`` apply with every loss model.
     """
 
-    range: float = _f(40.0, "communication range r_c (m); 0 = no communication", *_nonneg)
+    enabled: bool = _f(
+        True, "false: the agents carry no radio (as range = 0): nothing is sent or counted"
+    )
+    range: float = _f(40.0, "communication range r_c (m); 0 = no radio (nothing is sent)", *_nonneg)
     bandwidth: float = _f(math.inf, "bit rate (bit/s); inf = instantaneous", *_pos)
     latency: float = _f(0.0, "propagation and processing delay per message (s)", *_nonneg)
     loss: float = _f(
@@ -340,6 +343,11 @@ class MetricsConfig:
         0.1, "time-series sampling period (s); resolution of time_to_coverage", *_pos
     )
     log_messages: bool = _f(True, "record every message in messages.csv")
+    log_out_of_range: bool = _f(
+        False,
+        "also record a broadcast's receivers that are out of range, one row each (costs O(n) "
+        "per broadcast); false: they are only counted (messages_dropped, messages_out_of_range)",
+    )
     snapshots: tuple[float, ...] = _f(
         (), "times (s) at which the team map is kept for snapshots.png (Fig. 7 style)"
     )

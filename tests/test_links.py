@@ -337,4 +337,5 @@ def test_defaults_are_unchanged():
     assert s["distance_travelled"] == pytest.approx(543.2206749941234, rel=1e-12)
     m = ds.messages_frame(r)
     assert set(m.reason) == {"", "out_of_range"} and (m.parts == 1).all()
+    assert s["messages_out_of_range"] == 900
     assert s["agents_failed"] == 0 and s["radios_failed"] == 0

@@ -78,11 +78,48 @@ def run(**over):
     return ds.run(ds.load(overrides={"sim.t_max": 8.0, **over}), seed=2)
 
 
-def test_no_range_no_delivery():
-    r = run(**{"radio.range": 0.0})
-    m = ds.messages_frame(r)
-    assert r.summary["messages_sent"] > 0 and r.summary["messages_delivered"] == 0
-    assert set(m.reason) == {OUT_OF_RANGE}
+@pytest.mark.parametrize("off", [{"radio.range": 0.0}, {"radio.enabled": False}])
+def test_a_switched_off_radio_sends_nothing_and_counts_nothing(off):
+    r = run(**off)
+    s = r.summary
+    assert s["messages_sent"] == s["messages_delivered"] == s["messages_dropped"] == 0
+    assert s["bytes_sent"] == 0 and s["messages_out_of_range"] == 0
+    assert len(ds.messages_frame(r)) == 0
+    assert s["connected_fraction"] == 0.0  # three agents, no links
+    assert s["coverage"] > 0.2  # the agents still explore, each on its own
+
+
+def test_broadcast_receivers_out_of_range_are_counted_not_logged():
+    env, ch, radios, inboxes = channel([[0, 0], [10, 0], [100, 0], [200, 0]], range=40.0)
+    radios[0].send("beacon", b"b")
+    env.run(until=1)
+    assert [(r.receiver, r.outcome) for r in ch.records] == [(1, DELIVERED)]
+    assert ch.delivered == 1 and ch.dropped == 2 and ch.out_of_range == 2
+    assert [len(b.items) for b in inboxes] == [0, 1, 0, 0]
+
+
+def test_log_out_of_range_restores_one_row_per_receiver_in_order():
+    env = simpy.Environment()
+    p = np.array([[0, 0], [100, 0], [10, 0], [200, 0]], float)
+    ch = Channel(env, RadioConfig(range=40.0), p, np.random.SeedSequence(0), log_out_of_range=True)
+    radios = [ch.attach(i, simpy.Store(env)) for i in range(4)]
+    radios[0].send("beacon", b"b")
+    env.run(until=1)
+    rows = [(r.receiver, r.reason) for r in ch.records]
+    assert rows == [(1, OUT_OF_RANGE), (2, ""), (3, OUT_OF_RANGE)]
+    assert ch.dropped == ch.out_of_range == 2
+
+
+def test_the_log_switch_changes_only_the_log():
+    a = run(**{"metrics.log_out_of_range": True})
+    b = run()
+    keep = {k: v for k, v in a.summary.items() if k != "wall_time"}
+    assert keep == {k: v for k, v in b.summary.items() if k != "wall_time"}
+    ma, mb = ds.messages_frame(a), ds.messages_frame(b)
+    assert (ma.reason == OUT_OF_RANGE).sum() == a.summary["messages_out_of_range"] > 0
+    far_broadcasts = ((ma.reason == OUT_OF_RANGE) & (ma.kind == "beacon")).sum()
+    assert far_broadcasts > 0 and len(mb) == len(ma) - far_broadcasts
+    assert (mb[mb.reason == OUT_OF_RANGE].kind != "beacon").all()  # addressed: still logged
 
 
 def test_degraded_radio_in_a_run():
@@ -111,7 +148,7 @@ def test_map_messages_are_sized_by_their_content():
 
 
 def test_every_receiver_is_accounted_for():
-    r = run(**{"radio.loss": 0.2, "radio.range": 30.0})
+    r = run(**{"radio.loss": 0.2, "radio.range": 30.0, "metrics.log_out_of_range": True})
     m = ds.messages_frame(r)
     assert len(m) == r.summary["messages_delivered"] + r.summary["messages_dropped"]
     per_msg = m.groupby(["kind", "sender", "seq"]).size()

@@ -38,6 +38,12 @@ class Bernoulli:
         """Lose with probability ``p`` (a draw is made even when p is 0 or 1: fixed streams)."""
         return bool(self.rng.random() < self.p)
 
+    def lost_many(
+        self, distance: np.ndarray, message: Message, receivers: np.ndarray
+    ) -> np.ndarray:
+        """:meth:`lost` for many receivers at once: the same draws, in order."""
+        return self.rng.random(len(receivers)) < self.p
+
 
 class LogDistance:
     """Distance-dependent loss: log-distance path loss, then PER from the SNR.
@@ -84,6 +90,12 @@ class LogDistance:
         """Lose with probability PER(distance): one draw per reception."""
         return bool(self.rng.random() < self.per(distance))
 
+    def lost_many(
+        self, distance: np.ndarray, message: Message, receivers: np.ndarray
+    ) -> np.ndarray:
+        """:meth:`lost` for many receivers at once: the same draws, in order."""
+        return self.rng.random(len(receivers)) < self.per(distance)
+
 
 class GilbertElliott:
     """Bursty loss: the Gilbert-Elliott two-state Markov channel, per directed link.
@@ -105,7 +117,19 @@ class GilbertElliott:
         self.loss_good = cfg.ge_loss_good
         self.loss_bad = cfg.ge_loss_bad
         self.rng = rng
-        self.bad: dict[int, bool] = {}  # receiver -> state of the link to it
+        self._bad = np.zeros(0, dtype=bool)  # state of the link to each receiver
+        self._seen = np.zeros(0, dtype=bool)  # receivers asked about so far
+
+    @property
+    def bad(self) -> dict[int, bool]:
+        """State of the link to each receiver asked about so far (True: bad)."""
+        return {int(r): bool(self._bad[r]) for r in np.flatnonzero(self._seen)}
+
+    def _grow(self, top: int) -> None:
+        if top >= len(self._bad):
+            size = max(top + 1, 2 * len(self._bad))
+            self._bad = np.concatenate([self._bad, np.zeros(size - len(self._bad), dtype=bool)])
+            self._seen = np.concatenate([self._seen, np.zeros(size - len(self._seen), dtype=bool)])
 
     def stationary_loss(self) -> float:
         """Long-run loss rate of one link."""
@@ -114,11 +138,22 @@ class GilbertElliott:
 
     def lost(self, distance: float, message: Message, receiver: int) -> bool:
         """Loss draw in the link's current state, then one state transition (two draws)."""
-        bad = self.bad.get(receiver, False)
-        u_loss, u_move = self.rng.random(2)
-        lost = u_loss < (self.loss_bad if bad else self.loss_good)
-        self.bad[receiver] = (u_move >= self.p_bg) if bad else (u_move < self.p_gb)
-        return bool(lost)
+        return bool(self.lost_many(np.array([distance]), message, np.array([receiver]))[0])
+
+    def lost_many(
+        self, distance: np.ndarray, message: Message, receivers: np.ndarray
+    ) -> np.ndarray:
+        """:meth:`lost` for many (distinct) receivers at once: the same draws, in order."""
+        receivers = np.asarray(receivers, dtype=np.intp)
+        if len(receivers) == 0:
+            return np.zeros(0, dtype=bool)
+        self._grow(int(receivers.max()))
+        bad = self._bad[receivers]
+        u = self.rng.random((len(receivers), 2))  # per receiver: loss draw, then move draw
+        lost = u[:, 0] < np.where(bad, self.loss_bad, self.loss_good)
+        self._bad[receivers] = np.where(bad, u[:, 1] >= self.p_bg, u[:, 1] < self.p_gb)
+        self._seen[receivers] = True
+        return lost
 
 
 LinkModels = Bernoulli | LogDistance | GilbertElliott

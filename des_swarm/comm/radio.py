@@ -17,9 +17,24 @@ A message's life, in SimPy terms:
    of that instant (:mod:`des_swarm.clock`): each addressed receiver whose
    radio is on, that is within ``radio.range`` of the sender *at delivery
    time*, in line of sight (``radio.line_of_sight``) and not hit by the link
-   model gets it in its inbox (another ``simpy.Store``); the others are logged
-   as dropped, with the first reason that applies in the order ``blackout`` /
+   model gets it in its inbox (another ``simpy.Store``); the others are
+   dropped, with the first reason that applies in the order ``blackout`` /
    ``radio_failed``, ``out_of_range``, ``blocked``, ``lost``.
+
+**Delivery at scale.** A broadcast is delivered with array operations over
+all addressed receivers at once (distances, radio states, the link model's
+draws through ``lost_many``); Python touches only the receivers within
+range. Those out of range are counted (``dropped``, ``out_of_range``) but,
+unless ``metrics.log_out_of_range``, get no row in the message log: the log
+keeps its meaning (one row per message and receiver, with its outcome) for
+every reception that could have happened, and a broadcast no longer costs
+a record per agent of the team. A message addressed to one receiver is
+always logged. The link model still draws for every addressed receiver, so
+the loss streams are those of the per-receiver loop.
+
+**No radio.** With ``radio.enabled = false`` or ``radio.range = 0`` the agents
+carry no radio: :meth:`Radio.send` does nothing and nothing is counted
+(``messages_sent`` is 0).
 
 With ``bandwidth = inf`` and ``latency = 0`` a message sent at t arrives at t:
 the paper's instantaneous exchange within r_c.
@@ -86,6 +101,7 @@ __all__ = [
     "LinkModel",
     "MessageRecord",
     "Radio",
+    "link_pairs",
 ]
 
 
@@ -114,15 +130,54 @@ class MessageRecord:
 class LinkModel(Protocol):
     """Decides whether a receiver loses a message.
 
-    Required method: ``lost(distance, message, receiver) -> bool``, called once
-    per addressed receiver of every delivered message. It may keep state
-    (bursty models keep one per receiver) and must draw randomness only from
-    the generator it was built with.
+    Required method: ``lost(distance, message, receiver) -> bool``, once per
+    addressed receiver of every delivered message. It may keep state (bursty
+    models keep one per receiver) and must draw randomness only from the
+    generator it was built with. Optional: ``lost_many(distances, message,
+    receivers) -> bool array``, the same for many receivers at once, in order
+    (the channel falls back to calling ``lost`` for each).
     """
 
     def lost(self, distance: float, message: Message, receiver: int) -> bool:
         """Whether this reception is lost."""
         ...
+
+
+def link_pairs(
+    p: np.ndarray,
+    r_c: float,
+    up: np.ndarray | None = None,
+    world: World | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Pairs (i, j), i < j, that can hear each other: the communication graph's edges.
+
+    Both radios on (``up``, default all), closer than ``r_c`` (strictly) and,
+    given ``world``, no obstacle on the segment between them: the tests
+    :meth:`Channel.deliver` applies, without the link model's random loss.
+    Large teams go through a k-d tree (``scipy.spatial.cKDTree``), so the cost
+    grows with the pairs in range, not with n^2. Pairs are sorted by (i, j).
+    """
+    n = len(p)
+    empty = np.zeros(0, dtype=np.intp)
+    if n < 2 or r_c <= 0:
+        return empty, empty
+    if n <= 64:
+        i, j = np.triu_indices(n, 1)
+    else:
+        from scipy.spatial import cKDTree  # only teams this large pay for the import
+
+        pairs = cKDTree(p).query_pairs(r_c, output_type="ndarray")
+        if len(pairs) == 0:
+            return empty, empty
+        pairs = pairs[np.lexsort((pairs[:, 1], pairs[:, 0]))]
+        i, j = pairs[:, 0].astype(np.intp), pairs[:, 1].astype(np.intp)
+    d = p[j] - p[i]
+    ok = (d * d).sum(axis=1) < r_c * r_c
+    if up is not None:
+        ok &= up[i] & up[j]
+    if world is not None and ok.any():
+        ok[ok] &= ~world.segments_blocked(p[i[ok]], p[j[ok]])
+    return i[ok], j[ok]
 
 
 class Channel:
@@ -136,6 +191,7 @@ class Channel:
         log: Whether to keep a :class:`MessageRecord` per reception.
         world: Obstacle geometry, needed for ``radio.line_of_sight``.
         faults: The schedule of blackouts and failures (default: none).
+        log_out_of_range: Also log a broadcast's out-of-range receivers, one row each.
     """
 
     def __init__(
@@ -147,6 +203,7 @@ class Channel:
         log: bool = True,
         world: World | None = None,
         faults: Faults | None = None,
+        log_out_of_range: bool = False,
     ):
         if cfg.line_of_sight and world is None:
             raise ValueError("radio.line_of_sight needs the world's obstacles: pass world=")
@@ -154,6 +211,9 @@ class Channel:
         self.cfg = cfg
         self.positions = positions
         self.log_enabled = log
+        self.log_out_of_range = log and log_out_of_range
+        self.enabled = cfg.enabled and cfg.range > 0
+        """Whether the agents carry radios at all (``radio.enabled`` and ``range > 0``)."""
         self.records: list[MessageRecord] = []
         self.radios: list[Radio] = []
         self._seed = seed
@@ -161,15 +221,21 @@ class Channel:
         self.bytes_sent = 0
         self.delivered = 0
         self.dropped = 0
+        self.out_of_range = 0
+        """Receptions dropped because the receiver was out of range (part of ``dropped``)."""
         self._range2 = cfg.range * cfg.range
         self.world = world if cfg.line_of_sight else None
         self.faults = faults if faults is not None and faults.affects_radios else None
         n = len(positions)
         self.heard = np.full((n, n), -np.inf)
         """``heard[i, j]``: time (s) agent i last received a message from j (-inf: never)."""
+        self._heard_pairs = 0  # finite entries of heard
+        self._heard_sum = 0.0  # and their sum
         self.shared = cfg.medium == "shared"
         self._on_air: set[int] = set()
         self._waiting: list[tuple[int, simpy.Event]] = []
+        everyone = np.arange(n)
+        self._others = [np.delete(everyone, i) for i in range(n)] if n <= 2048 else None
 
     def attach(self, owner: int, inbox: simpy.Store) -> Radio:
         """Give agent ``owner`` a radio whose receptions go to ``inbox``."""
@@ -178,11 +244,13 @@ class Channel:
         self.radios.append(radio)
         return radio
 
-    def receivers(self, msg: Message) -> list[int]:
-        """Addressed receivers of ``msg``."""
+    def receivers(self, msg: Message) -> np.ndarray:
+        """Addressed receivers of ``msg``, ascending."""
         if msg.dest is not None:
-            return [msg.dest]
-        return [r.owner for r in self.radios if r.owner != msg.sender]
+            return np.array([msg.dest])
+        if self._others is not None:
+            return self._others[msg.sender]
+        return np.delete(np.arange(len(self.positions)), msg.sender)
 
     def radio_state(self, i: int, now: int) -> str:
         """``""`` if agent i's radio works at tick ``now``, else why not (a drop reason)."""
@@ -199,6 +267,12 @@ class Channel:
             return np.zeros(len(rxs), dtype=bool)
         return self.world.segments_blocked(np.broadcast_to(p[src], (len(rxs), 2)), p[rxs])
 
+    def link_pairs(self) -> tuple[np.ndarray, np.ndarray]:
+        """Who can hear whom now, as pairs (i, j), i < j (:func:`link_pairs`)."""
+        up = self.faults.radios_up(self.env.now) if self.faults is not None else None
+        r_c = self.cfg.range if self.enabled else 0.0
+        return link_pairs(self.positions, r_c, up, self.world)
+
     def links(self) -> np.ndarray:
         """Who can hear whom now: (n, n) bool, symmetric, False on the diagonal.
 
@@ -206,43 +280,75 @@ class Channel:
         ``radio.line_of_sight``, no obstacle in between: the same tests
         :meth:`deliver` applies, without the link model's random loss.
         """
-        p, now = self.positions, self.env.now
-        d = p[None, :, :] - p[:, None, :]
-        adj = (d * d).sum(axis=2) < self._range2
-        np.fill_diagonal(adj, False)
-        if self.faults is not None:
-            up = self.faults.radios_up(now)
-            adj &= up[:, None] & up[None, :]
-        if self.world is not None:
-            i, j = np.nonzero(np.triu(adj))
-            if len(i):
-                cut = self.world.segments_blocked(p[i], p[j])
-                adj[i[cut], j[cut]] = adj[j[cut], i[cut]] = False
+        n = len(self.positions)
+        adj = np.zeros((n, n), dtype=bool)
+        i, j = self.link_pairs()
+        adj[i, j] = adj[j, i] = True
         return adj
 
+    def info_age(self, now: float) -> tuple[float, float]:
+        """Age of information now (s): (mean over pairs heard from, share of pairs heard from).
+
+        As :func:`des_swarm.sim.comm_metrics.info_age` of :attr:`heard`, from the
+        running count and sum of its finite entries (equal up to rounding).
+        """
+        n = len(self.positions)
+        if n < 2:
+            return math.nan, math.nan
+        k = self._heard_pairs
+        return (now - self._heard_sum / k if k else math.nan), k / (n * (n - 1))
+
     def deliver(self, msg: Message, link: LinkModel) -> None:
-        """Hand ``msg`` to every addressed receiver that can hear it and does not lose it."""
+        """Hand ``msg`` to every addressed receiver that can hear it and does not lose it.
+
+        Array operations over all addressed receivers; a Python step per receiver
+        only for those in range or with their radio off (see the module notes).
+        """
         now = self.env.now
         p = self.positions
-        src = p[msg.sender]
         rxs = self.receivers(msg)
-        blocked = self.blocked(msg.sender, rxs) if self.world is not None else None
-        faults = self.faults
-        for k, rx in enumerate(rxs):
-            d2 = float((p[rx, 0] - src[0]) ** 2 + (p[rx, 1] - src[1]) ** 2)
-            lost = link.lost(math.sqrt(d2), msg, rx)  # drawn for every receiver: fixed streams
-            off = faults.radio_state(rx, now) if faults is not None else ""
-            if off:
-                self.drop(msg, rx, off, now)
-            elif d2 >= self._range2:
+        src = p[msg.sender]
+        dx = p[rxs, 0] - src[0]
+        dy = p[rxs, 1] - src[1]
+        d2 = dx * dx + dy * dy
+        lost = _lost_many(link, np.sqrt(d2), msg, rxs)  # every receiver draws: fixed streams
+        near = d2 < self._range2
+        off = ~self.faults.radios_up(now)[rxs] if self.faults is not None else None
+        far = ~near if off is None else ~near & ~off
+        n_far = int(np.count_nonzero(far))
+        self.out_of_range += n_far
+        if n_far and not (self.log_out_of_range or msg.dest is not None):
+            self.dropped += n_far  # counted, not logged
+            visit = np.flatnonzero(~far)
+        else:
+            visit = np.arange(len(rxs))
+        if len(visit) == 0:
+            return
+        blocked = None
+        if self.world is not None:
+            blocked = np.zeros(len(rxs), dtype=bool)
+            inside = near if off is None else near & ~off
+            blocked[inside] = self.blocked(msg.sender, rxs[inside])
+        t = seconds(now)
+        for k in visit.tolist():  # in receiver order, as the log always was
+            rx = int(rxs[k])
+            if off is not None and off[k]:
+                self.drop(msg, rx, self.faults.radio_state(rx, now), now)
+            elif far[k]:
                 self.drop(msg, rx, OUT_OF_RANGE, now)
             elif blocked is not None and blocked[k]:
                 self.drop(msg, rx, BLOCKED, now)
-            elif lost:
+            elif lost[k]:
                 self.drop(msg, rx, LOST, now)
             else:
                 self.delivered += 1
-                self.heard[rx, msg.sender] = seconds(now)
+                old = self.heard[rx, msg.sender]
+                if old == -math.inf:
+                    self._heard_pairs += 1
+                    self._heard_sum += t
+                else:
+                    self._heard_sum += t - old
+                self.heard[rx, msg.sender] = t
                 self._log(msg, rx, DELIVERED, "", now)
                 self.radios[rx].inbox.put(msg)
 
@@ -253,7 +359,11 @@ class Channel:
 
     def drop_all(self, msg: Message, reason: str) -> None:
         """Record that no addressed receiver got ``msg`` (dropped at the transmitter)."""
-        for rx in self.receivers(msg):
+        rxs = self.receivers(msg)
+        if not self.log_enabled:
+            self.dropped += len(rxs)
+            return
+        for rx in rxs.tolist():
             self.drop(msg, rx, reason, self.env.now)
 
     def _log(self, msg: Message, rx: int, outcome: str, reason: str, now: int) -> None:
@@ -327,11 +437,22 @@ class Radio:
         self._seq = 0
         self.env.process(self.transmitter())
 
+    @property
+    def enabled(self) -> bool:
+        """Whether there is a radio at all (``radio.enabled`` and ``radio.range > 0``)."""
+        return self.channel.enabled
+
     def send(
         self, kind: str, payload: bytes, dest: int | None = None, part: int = 0, parts: int = 1
     ) -> Message | None:
-        """Queue a message for transmission; returns it, or ``None`` if it was dropped."""
+        """Queue a message for transmission; returns it, or ``None`` if it was dropped.
+
+        Without a radio (``radio.enabled = false`` or ``range = 0``) nothing is sent
+        and nothing is counted.
+        """
         ch = self.channel
+        if not ch.enabled:
+            return None
         msg = Message(
             kind,
             self.owner,
@@ -397,3 +518,13 @@ class Radio:
 
     def _arrive(self, event: simpy.events.Event) -> None:
         self.channel.deliver(event.value, self.link)
+
+
+def _lost_many(link: LinkModel, distances: np.ndarray, msg: Message, rxs: np.ndarray) -> np.ndarray:
+    """The link model's verdicts for many receivers, in order (its ``lost_many`` if it has one)."""
+    many = getattr(link, "lost_many", None)
+    if many is not None:
+        return many(distances, msg, rxs)
+    return np.array(
+        [link.lost(float(d), msg, int(r)) for d, r in zip(distances, rxs, strict=True)], dtype=bool
+    )

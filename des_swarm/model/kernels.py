@@ -348,3 +348,30 @@ def control_step(
         step[i, 1] = v[i, 1] * dt
         p[i, 0] += step[i, 0]
         p[i, 1] += step[i, 1]
+
+
+@njit(cache=True)
+def absorb(m, row_change, since, team, row_known):
+    """Join the rows of one map changed after change count ``since`` into the team map.
+
+    ``m`` and ``team`` are maps viewed as uint8 (the lattice order of
+    ``infomap.rank``, so the join is a maximum); ``row_known`` (ny,) holds the
+    map's known cells per row and is brought up to date. Returns the map's known
+    cells in all.
+    """
+    ny, nx = m.shape
+    for r in range(ny):
+        if row_change[r] <= since:
+            continue
+        known = 0
+        for c in range(nx):
+            x = m[r, c]
+            if x != 0:
+                known += 1
+            if x > team[r, c]:
+                team[r, c] = x
+        row_known[r] = known
+    total = 0
+    for r in range(ny):
+        total += row_known[r]
+    return total

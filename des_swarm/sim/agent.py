@@ -441,7 +441,9 @@ class Agent:
 
     # -- radio ----------------------------------------------------------------------------------
     def beacons(self):
-        """SimPy process: broadcast position and target every beacon period."""
+        """SimPy process: broadcast position and target every beacon period (if it has a radio)."""
+        if not getattr(self.radio, "enabled", True):
+            return
         period = ticks(self.cfg.comm.beacon_period)
         yield at_phase(self.env, SEND)
         while True:

@@ -3,10 +3,11 @@
 Sampled by the recorder (:mod:`des_swarm.sim.metrics`) every ``metrics.period``,
 as columns of the time series, and summarised over the run:
 
-* **Communication graph** (networkx): one node per agent, an edge between two
+* **Communication graph**: one node per agent, an edge between two
   agents whose radios work, that are closer than ``radio.range`` and, with
-  ``radio.line_of_sight``, see each other (:meth:`des_swarm.comm.radio.Channel.links`,
-  the tests the channel applies to a delivery, without the random loss). A
+  ``radio.line_of_sight``, see each other (:func:`des_swarm.comm.radio.link_pairs`,
+  the tests the channel applies to a delivery, without the random loss); its
+  components by union-find (small teams) or ``scipy.sparse.csgraph``. A
   dead radio is an isolated node. Per sample ``components`` (connected
   components) and ``connected`` (one component); summary
   ``connected_fraction`` (share of samples connected) and ``mean_components``.
@@ -14,10 +15,13 @@ as columns of the time series, and summarised over the run:
   last received any message from j (inf before the first one). Per sample
   ``mean_info_age`` over the pairs with a finite age (NaN while there is none)
   and ``info_pairs``, the share of pairs with any information; summary
-  ``mean_info_age``, the average of the samples where it is defined.
+  ``mean_info_age``, the average of the samples where it is defined. The
+  channel keeps the count and the sum of the finite entries as it delivers
+  (:meth:`des_swarm.comm.radio.Channel.info_age`), so a sample costs O(1).
 * **Map lag**: per agent, the cells the team knows (the joined map) that the
   agent does not. Since the team map is the join of the agents' maps, that is
-  ``known(team) - known(M_i)``: two counts, no per-cell work. Per sample
+  ``known(team) - known(M_i)``: two counts, no per-cell work (the recorder
+  keeps them per row and recounts only the rows a map changed). Per sample
   ``mean_map_lag`` (cells, mean over agents); summary ``mean_map_lag``, its
   time average (the samples are equally spaced).
 * **Redundant sensing**: cells an agent newly identified with its own sensor
@@ -38,7 +42,6 @@ import math
 from collections.abc import Sequence
 from typing import Any
 
-import networkx as nx
 import numpy as np
 
 COLUMNS = ("components", "connected", "mean_info_age", "info_pairs", "mean_map_lag")
@@ -73,8 +76,10 @@ class TeamKnowledge:
         return int(np.count_nonzero(identified & before)) if identified is not None else 0
 
 
-def graph(adj: np.ndarray) -> nx.Graph:
-    """The communication graph of an (n, n) boolean adjacency matrix."""
+def graph(adj: np.ndarray):
+    """The communication graph of an (n, n) boolean adjacency matrix, as a ``networkx.Graph``."""
+    import networkx as nx  # for analysis only: the recorder counts components itself
+
     g = nx.Graph()
     g.add_nodes_from(range(len(adj)))
     i, j = np.nonzero(np.triu(adj, 1))
@@ -104,17 +109,49 @@ def map_lag(team: np.ndarray, maps: Sequence[np.ndarray]) -> np.ndarray:
     return np.array([known - np.count_nonzero(m) for m in maps])
 
 
-def sample(adj: np.ndarray, heard: np.ndarray, now: float, team, maps) -> dict[str, Any]:
-    """The time-series columns of one sample (see :data:`COLUMNS`)."""
-    components = nx.number_connected_components(graph(adj))
-    age, pairs = info_age(heard, now)
+def components(n: int, i: np.ndarray, j: np.ndarray) -> int:
+    """Connected components of the graph on n nodes with edges (i[k], j[k])."""
+    if len(i) == 0:
+        return n
+    if n <= 64:  # union-find: cheaper than building a sparse matrix
+        parent = list(range(n))
+
+        def root(x: int) -> int:
+            while parent[x] != x:
+                parent[x] = parent[parent[x]]
+                x = parent[x]
+            return x
+
+        count = n
+        for a, b in zip(i.tolist(), j.tolist(), strict=True):
+            ra, rb = root(a), root(b)
+            if ra != rb:
+                parent[ra] = rb
+                count -= 1
+        return count
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    g = coo_matrix((np.ones(len(i), dtype=np.int8), (i, j)), shape=(n, n))
+    return int(connected_components(g, directed=False)[0])
+
+
+def row(n_components: int, age: float, pairs: float, lag: float) -> dict[str, Any]:
+    """The time-series columns of one sample (see :data:`COLUMNS`) from their ingredients."""
     return {
-        "components": components,
-        "connected": components == 1,
+        "components": n_components,
+        "connected": n_components == 1,
         "mean_info_age": age,
         "info_pairs": pairs,
-        "mean_map_lag": float(map_lag(team, maps).mean()),
+        "mean_map_lag": lag,
     }
+
+
+def sample(adj: np.ndarray, heard: np.ndarray, now: float, team, maps) -> dict[str, Any]:
+    """The time-series columns of one sample (see :data:`COLUMNS`), from whole arrays."""
+    i, j = np.nonzero(np.triu(adj, 1))
+    age, pairs = info_age(heard, now)
+    return row(components(len(adj), i, j), age, pairs, float(map_lag(team, maps).mean()))
 
 
 def summarise(rows: Sequence[dict[str, Any]], sensed: int, redundant: int) -> dict[str, Any]:

@@ -17,7 +17,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ..clock import RECORD, at_phase, seconds, ticks, until_next
-from ..model.infomap import join_all
+from ..model import kernels
+from ..model.infomap import rank
 from . import comm_metrics
 
 if TYPE_CHECKING:
@@ -62,6 +63,11 @@ class Recorder:
         self.track_t: list[float] = []
         self.track_p: list[np.ndarray] = []
         self.team = np.zeros(world.grid.shape, dtype=np.int8)
+        """The team's map: the join of the agents' maps, brought up to date at each sample."""
+        n = len(agents)
+        self._known = np.zeros(n, dtype=np.int64)  # known cells of each agent's map
+        self._row_known = np.zeros((n, world.grid.ny), dtype=np.int64)  # ... per row
+        self._absorbed = np.full(n, -1, dtype=np.int64)  # map change count last absorbed
         free = world.truth == 1
         self._free = free
         self._n_free = int(free.sum())
@@ -84,8 +90,9 @@ class Recorder:
         env, agents = self.env, self.agents
         period = ticks(self.cfg.metrics.period)
         yield at_phase(env, RECORD)
+        size = self.team.size
         while True:
-            self.team = join_all([a.map.m for a in agents])
+            self._absorb()
             cov, acc = self.coverage()
             t = seconds(env.now)
             ch = self.channel
@@ -101,10 +108,12 @@ class Recorder:
                 "min_agent_distance": self.min_agent_distance,
                 "min_obstacle_distance": self.min_obstacle_distance,
             }
-            for a in agents:
-                row[f"coverage_{a.i}"] = a.map.known_fraction()
-            row |= comm_metrics.sample(
-                ch.links(), ch.heard, t, self.team, [a.map.m for a in agents]
+            for k, a in enumerate(agents):
+                row[f"coverage_{a.i}"] = int(self._known[k]) / size
+            lag = float(np.count_nonzero(self.team)) - float(self._known.mean())
+            age, pairs = ch.info_age(t)
+            row |= comm_metrics.row(
+                comm_metrics.components(len(agents), *ch.link_pairs()), age, pairs, lag
             )
             self.rows.append(row)
             while self._snap_ticks and self._snap_ticks[0] <= env.now:
@@ -116,6 +125,23 @@ class Recorder:
                 if self.cfg.sim.stop_at_full:
                     self.full.succeed()
             yield until_next(env, period, RECORD)
+
+    def _absorb(self) -> None:
+        """Join into :attr:`team` the rows each agent's map changed since the last sample.
+
+        Maps only grow, so the team map stays the join of all maps
+        (``infomap.join_all``) while only changed rows are read; the agents'
+        known-cell counts are kept per row the same way.
+        """
+        team = rank(self.team)
+        absorbed, known, row_known = self._absorbed, self._known, self._row_known
+        for k, a in enumerate(self.agents):
+            mp = a.map
+            if mp.changes != absorbed[k]:
+                known[k] = kernels.absorb(
+                    rank(mp.m), mp.row_change, absorbed[k], team, row_known[k]
+                )
+                absorbed[k] = mp.changes
 
     def after_step(self, step: np.ndarray) -> None:
         """Update the safety extremes after a physics step (called every dt)."""

@@ -94,6 +94,7 @@ class Simulation:
             log=cfg.metrics.log_messages,
             world=self.world,
             faults=self.faults,
+            log_out_of_range=cfg.metrics.log_out_of_range,
         )
         self.steps = 0
         self.knowledge = TeamKnowledge(self.world.grid.shape)  # for redundant sensing
@@ -255,6 +256,7 @@ class Simulation:
             "messages_sent": ch.sent,
             "messages_delivered": ch.delivered,
             "messages_dropped": ch.dropped,
+            "messages_out_of_range": ch.out_of_range,
             "bytes_sent": ch.bytes_sent,
             "agent_steps": self.steps * self.n,
             "target_changes": sum(len(a.targets) for a in self.agents),

@@ -43,6 +43,7 @@ from matplotlib.patches import Polygon as PolygonPatch
 from PIL import Image
 
 from ..clock import ticks
+from ..comm.radio import link_pairs
 from ..sim import replay as replay_mod
 from .plotting import (
     CELL_HANDLES,
@@ -383,7 +384,7 @@ class _Scene:
         from ..model.world import World
 
         cfg = self.cfg
-        self.range2 = cfg.radio.range**2
+        self.r_c = cfg.radio.range if cfg.radio.enabled else 0.0
         self.world = World(cfg.world) if cfg.radio.line_of_sight else None
         self.faults = Faults(cfg.faults, self.tl.n)
         m = self.run.messages
@@ -427,18 +428,10 @@ class _Scene:
         self.fig.draw_artist(self.traffic)
 
     def links_at(self, t: float, p: np.ndarray) -> np.ndarray:
-        """Pairs (i, j), i < j, that can hear each other at t (as :meth:`Channel.links`)."""
-        n = len(p)
-        if n < 2 or self.range2 <= 0:
-            return np.zeros((0, 2), dtype=int)
-        i, j = np.triu_indices(n, 1)
-        d = p[j] - p[i]
-        ok = (d * d).sum(axis=1) < self.range2
+        """Pairs (i, j), i < j, that can hear each other at t (:func:`link_pairs`)."""
         up = self.faults.radios_up(ticks(t))
-        ok &= up[i] & up[j]
-        if self.world is not None and ok.any():
-            ok[ok] &= ~self.world.segments_blocked(p[i[ok]], p[j[ok]])
-        return np.stack([i[ok], j[ok]], axis=1)
+        i, j = link_pairs(p, self.r_c, up, self.world)
+        return np.stack([i, j], axis=1)
 
     def update(self, t: float, t_prev: float, hold: float) -> None:
         """Move every artist to time t; the message window is (t_prev, t]."""
