@@ -143,6 +143,9 @@ class LinkModel(Protocol):
         ...
 
 
+_TRIU: dict[int, tuple[np.ndarray, np.ndarray]] = {}  # all pairs of small teams, by n
+
+
 def link_pairs(
     p: np.ndarray,
     r_c: float,
@@ -162,7 +165,7 @@ def link_pairs(
     if n < 2 or r_c <= 0:
         return empty, empty
     if n <= 64:
-        i, j = np.triu_indices(n, 1)
+        i, j = _TRIU.get(n) or _TRIU.setdefault(n, np.triu_indices(n, 1))
     else:
         from scipy.spatial import cKDTree  # only teams this large pay for the import
 

@@ -220,7 +220,11 @@ def contacts(p, cc, cr, ea, ed, bc, br, bounds, walls, cutoff, point, normal, di
 
 @njit(cache=True)
 def nearest_obstacle(dist, columns, out_k, out_d):
-    """Per agent, the obstacle column (among ``columns``) with the smallest distance (first)."""
+    """Per agent, the obstacle column (among ``columns``) with the smallest distance (first).
+
+    Returns the smallest of those distances over all agents.
+    """
+    low = np.inf
     for i in range(dist.shape[0]):
         best = np.inf
         kk = -1
@@ -230,6 +234,19 @@ def nearest_obstacle(dist, columns, out_k, out_d):
                 kk = c
         out_k[i] = kk
         out_d[i] = best
+        low = min(low, best)
+    return low
+
+
+@njit(cache=True)
+def travel(p, step, bounds, distance):
+    """Add each step length to ``distance``; return how far any agent is outside the area."""
+    out = -np.inf
+    for i in range(p.shape[0]):
+        distance[i] += math.hypot(step[i, 0], step[i, 1])
+        for a in range(2):
+            out = max(out, bounds[0, a] - p[i, a], p[i, a] - bounds[1, a])
+    return out
 
 
 @njit(cache=True)

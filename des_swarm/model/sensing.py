@@ -13,6 +13,8 @@ kernel itself through a cell list; the (n, n) distance matrix
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from . import kernels
@@ -54,6 +56,9 @@ class Sensors:
         self.nearest_distance = np.full(n, np.inf)
         """(n,) distance to it (inf without obstacles)."""
         self.min_pair = np.inf
+        """Smallest squared distance between two agents now."""
+        self.min_obstacle = np.inf
+        """Smallest signed distance of an agent to an obstacle (not a wall) now."""
         self.refresh()
 
     def refresh(self) -> None:
@@ -61,7 +66,9 @@ class Sensors:
         p, w, c = self.p, self.world, self.contact
         kernels.contacts(p, *w.kernel_geometry(), self.r_s, c.point, c.normal, c.distance, c.mu)
         if len(self._columns):
-            kernels.nearest_obstacle(c.distance, self._columns, self.nearest, self.nearest_distance)
+            self.min_obstacle = kernels.nearest_obstacle(
+                c.distance, self._columns, self.nearest, self.nearest_distance
+            )
         self.min_pair = kernels.min_pair_distance2(p, self.neighbour_range)
 
     @property
@@ -85,11 +92,11 @@ class Sensors:
 
     def min_agent_distance(self) -> float:
         """Smallest distance between two agents now."""
-        return float(np.sqrt(self.min_pair)) if len(self.p) > 1 else np.inf
+        return math.sqrt(self.min_pair) if len(self.p) > 1 else np.inf
 
     def min_obstacle_distance(self) -> float:
         """Smallest signed distance of an agent to an obstacle (not a wall) now.
 
         Exact below r_s; above it a lower bound (see :meth:`World.contacts`).
         """
-        return float(self.nearest_distance.min()) if len(self._columns) else np.inf
+        return float(self.min_obstacle)

@@ -475,7 +475,7 @@ class Agent:
         """
         src = self.map if self.own is None else self.own
         mine = src.m
-        view = self.peer_view.setdefault(j, np.zeros_like(mine))
+        view = self._view(j)
         full = self.cfg.comm.map_policy == "full" or (
             refresh is not None and now - self._last_full.get(j, -refresh) >= refresh
         )
@@ -504,6 +504,17 @@ class Agent:
             self.radio.send(MAP, payload, dest=j, part=k, parts=len(packets))
         view[r0:r1] = join(view[r0:r1], region)
 
+    def _view(self, j: int) -> np.ndarray:
+        """What peer j is known to have (created empty on first use).
+
+        ``np.zeros`` maps fresh zero pages: only the rows ever written take memory,
+        so a large team's many views cost what they hold, not a grid each.
+        """
+        view = self.peer_view.get(j)
+        if view is None:
+            view = self.peer_view[j] = np.zeros(self.map.m.shape, dtype=np.int8)
+        return view
+
     def receive(self):
         """SimPy process: handle each delivered message."""
         while True:
@@ -529,5 +540,5 @@ class Agent:
                 rows, region = decode_map(msg.payload)
                 self.map.merge(region, rows)
                 # The sender has everything it sent: no need to send it back.
-                view = self.peer_view.setdefault(msg.sender, np.zeros_like(self.map.m))
+                view = self._view(msg.sender)
                 view[rows] = join(view[rows], region)

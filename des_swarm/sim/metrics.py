@@ -145,13 +145,11 @@ class Recorder:
 
     def after_step(self, step: np.ndarray) -> None:
         """Update the safety extremes after a physics step (called every dt)."""
-        s, p = self.sensors, self.state.p
+        s = self.sensors
         self.min_agent_distance = min(self.min_agent_distance, s.min_agent_distance())
         self.min_obstacle_distance = min(self.min_obstacle_distance, s.min_obstacle_distance())
-        b = self.world.bounds
-        out = float(np.maximum(b[0] - p, p - b[1]).max())
+        out = kernels.travel(self.state.p, step, self.world.bounds, self.distance)
         self.max_outside = max(self.max_outside, out)
-        self.distance += np.hypot(step[:, 0], step[:, 1])
 
     def comm_summary(self) -> dict[str, Any]:
         """The run's communication metrics (:func:`des_swarm.sim.comm_metrics.summarise`)."""

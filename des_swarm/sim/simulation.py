@@ -203,8 +203,9 @@ class Simulation:
             self.steps += 1
             sensors.refresh()
             self.recorder.after_step(step)
-            for i in np.flatnonzero(sensors.nearest_distance < d_tan).tolist():
-                agents[i].wake(now=False)
+            if sensors.min_obstacle < d_tan:
+                for i in np.flatnonzero(sensors.nearest_distance < d_tan).tolist():
+                    agents[i].wake(now=False)
             yield until_next(self.env, period, PHYSICS)
 
     def _progress(self):
