@@ -2,6 +2,7 @@
 
 import math
 
+import networkx as nx
 import numpy as np
 import pytest
 
@@ -176,3 +177,21 @@ def test_without_relay_a_third_agent_learns_less_of_a_far_region():
     # B still merges what A sent it.
     assert np.count_nonzero(direct.maps["agent_1"][:, far[0]]) > 100
     assert direct.summary["bytes_sent"] < relay.summary["bytes_sent"]
+
+
+@pytest.mark.parametrize("n", [5, 300])
+def test_link_pairs_match_the_dense_test_and_components_match_networkx(n):
+    from des_swarm.comm.radio import link_pairs
+
+    rng = np.random.default_rng(n)
+    p = rng.uniform(0, 40 * np.sqrt(n), size=(n, 2))
+    up = rng.random(n) > 0.1
+    d2 = ((p[:, None] - p[None]) ** 2).sum(axis=2)
+    adj = (d2 < 30.0**2) & up[:, None] & up[None, :]
+    np.fill_diagonal(adj, False)
+    i, j = link_pairs(p, 30.0, up)
+    want_i, want_j = np.nonzero(np.triu(adj, 1))
+    np.testing.assert_array_equal(i, want_i)
+    np.testing.assert_array_equal(j, want_j)
+    expected = nx.number_connected_components(comm_metrics.graph(adj))
+    assert comm_metrics.components(n, i, j) == expected
