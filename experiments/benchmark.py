@@ -240,6 +240,9 @@ def main() -> None:
     ap.add_argument("--sweep", action="store_true", help="also time the comm_degradation sweep")
     ap.add_argument("--json", type=Path, help="write every measurement here")
     ap.add_argument("--plot", type=Path, help="write the scaling plot (PNG) here")
+    ap.add_argument(
+        "--before-scaling-max", type=int, default=300, help="largest team timed with --before"
+    )
     ap.add_argument("--t-paper", type=float, default=120.0)
     ap.add_argument("--t-large", type=float, default=60.0)
     ap.add_argument("--t-hundred", type=float, default=10.0)
@@ -311,10 +314,10 @@ def main() -> None:
         over = {**no_stop, "sim.t_max": args.t_scaling, **square(n)}
         r = measure("des", over)
         row = {"n": n, "side": over["world.x_range"][1] * 2, **r}
-        if before:
+        if before and n <= args.before_scaling_max:
             row["before"] = measure("des", over, path=before)
         results["scaling"].append(row)
-        extra = f"   {1e6 / row['before']['rate_cpu']:>10.1f}" if before else ""
+        extra = f"   {1e6 / row['before']['rate_cpu']:>10.1f}" if "before" in row else ""
         print(
             f"  {n:>5} {row['side']:>7.0f} {r['rate_wall']:>14,.0f} {1e6 / r['rate_cpu']:>18.1f} "
             f"{r['realtime']:>7.2f} {r['peak_bytes'] / 2**30:>9.2f}{extra}",
@@ -354,17 +357,18 @@ def plot(results: dict, path: Path) -> None:
     n = [r["n"] for r in rows]
     fig, (a, b) = plt.subplots(1, 2, figsize=(10, 4), constrained_layout=True)
     a.plot(n, [1e6 / r["rate_cpu"] for r in rows], "o-", color="#0072B2", label="after")
-    if rows and "before" in rows[0]:
-        a.plot(n, [1e6 / r["before"]["rate_cpu"] for r in rows], "s--", color="#D55E00",
-               label="before")  # fmt: skip
+    old = [r for r in rows if "before" in r]
+    if old:
+        a.plot([r["n"] for r in old], [1e6 / r["before"]["rate_cpu"] for r in old], "s--",
+               color="#D55E00", label="before")  # fmt: skip
     a.set(xscale="log", yscale="log", xlabel="agents (constant density)",
           ylabel="CPU time per agent-step (us)", title="Cost per agent-step")  # fmt: skip
     a.grid(True, which="both", alpha=0.3)
     a.legend()
     b.plot(n, [r["peak_bytes"] / 2**30 for r in rows], "o-", color="#0072B2", label="after")
-    if rows and "before" in rows[0]:
-        b.plot(n, [r["before"]["peak_bytes"] / 2**30 for r in rows], "s--", color="#D55E00",
-               label="before")  # fmt: skip
+    if old:
+        b.plot([r["n"] for r in old], [r["before"]["peak_bytes"] / 2**30 for r in old], "s--",
+               color="#D55E00", label="before")  # fmt: skip
     b.set(xscale="log", xlabel="agents (constant density)", ylabel="peak resident memory (GiB)",
           title="Peak memory (whole process)")  # fmt: skip
     b.grid(True, which="both", alpha=0.3)

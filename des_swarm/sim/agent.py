@@ -34,6 +34,7 @@ j's ``receive`` joins them into M_j (:meth:`InformationMap.merge`).
 from __future__ import annotations
 
 import math
+import mmap
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -505,14 +506,10 @@ class Agent:
         view[r0:r1] = join(view[r0:r1], region)
 
     def _view(self, j: int) -> np.ndarray:
-        """What peer j is known to have (created empty on first use).
-
-        ``np.zeros`` maps fresh zero pages: only the rows ever written take memory,
-        so a large team's many views cost what they hold, not a grid each.
-        """
+        """What peer j is known to have (created empty on first use, see :func:`_lazy_zeros`)."""
         view = self.peer_view.get(j)
         if view is None:
-            view = self.peer_view[j] = np.zeros(self.map.m.shape, dtype=np.int8)
+            view = self.peer_view[j] = _lazy_zeros(self.map.m.shape)
         return view
 
     def receive(self):
@@ -542,3 +539,21 @@ class Agent:
                 # The sender has everything it sent: no need to send it back.
                 view = self._view(msg.sender)
                 view[rows] = join(view[rows], region)
+
+
+def _lazy_zeros(shape: tuple[int, int]) -> np.ndarray:
+    """An int8 grid of zeros whose memory is taken only by the pages written.
+
+    A peer view is written only in the row bands exchanged with that peer, and a
+    large team holds thousands of views. Large grids therefore live on an
+    anonymous memory map (fresh zero pages until written): ``np.zeros`` gives
+    that only while the allocator happens to map the block, not once freed
+    blocks are reused.
+    """
+    size = shape[0] * shape[1]
+    if size >= 1 << 16:
+        try:
+            return np.frombuffer(mmap.mmap(-1, size), dtype=np.int8).reshape(shape)
+        except OSError:  # out of memory maps: an ordinary array
+            pass
+    return np.zeros(shape, dtype=np.int8)
