@@ -425,3 +425,14 @@ def test_check_starts(small):
         small.check_starts(np.array([[0.0, 9.0], [10.0, 0.0]]))
     with pytest.raises(ConfigError, match=r"agents\.start\[1\].*inside an obstacle"):
         small.check_starts(np.array([[0.0, 9.0], list(CIRCLE.center)]))
+
+
+@pytest.mark.parametrize("k", [1, 3, 8, 9, 40])
+def test_cell_of_few_and_many_points_agree_with_the_array_formula(k):
+    g = World(WorldConfig()).grid
+    p = np.random.default_rng(k).uniform(-70, 70, size=(k, 2))  # some outside: clipped
+    rows, cols = g.cell_of(p)
+    np.testing.assert_array_equal(cols, np.clip((p[:, 0] - g.x0) // g.cell, 0, g.nx - 1))
+    np.testing.assert_array_equal(rows, np.clip((p[:, 1] - g.y0) // g.cell, 0, g.ny - 1))
+    one = g.cell_of(p[0])
+    assert (int(one[0][0]), int(one[1][0])) == (rows[0], cols[0])

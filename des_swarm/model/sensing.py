@@ -50,7 +50,8 @@ class Sensors:
         self.contact: Contact = Contact(
             np.empty((n, k, 2)), np.empty((n, k, 2)), np.empty((n, k)), np.ones((n, k)), world.ident
         )
-        self._columns = np.flatnonzero(world.ident != WALL).astype(np.int64)
+        self._obstacle = world.ident != WALL
+        self._columns = np.flatnonzero(self._obstacle).astype(np.int64)
         self.nearest = np.full(n, -1, dtype=np.int64)
         """(n,) column of :attr:`contact` of each agent's nearest obstacle (walls excluded)."""
         self.nearest_distance = np.full(n, np.inf)
@@ -87,8 +88,9 @@ class Sensors:
         c = self.contact
         seen = c.distance[i] < radius
         if not walls:
-            seen &= c.ident != WALL
-        return c.point[i, seen], c.normal[i, seen], c.mu[i, seen], c.ident[seen]
+            seen &= self._obstacle
+        k = np.flatnonzero(seen)
+        return c.point[i][k], c.normal[i][k], c.mu[i][k], c.ident[k]
 
     def min_agent_distance(self) -> float:
         """Smallest distance between two agents now."""

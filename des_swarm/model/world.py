@@ -58,10 +58,17 @@ class Grid:
     def cell_of(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(rows, cols) of the cells that hold ``points`` (shape (k, 2)), clipped to the grid."""
         pts = np.asarray(points)
-        if pts.shape == (2,):  # one point: plain floats (same floor division), no array calls
-            col = min(max(int((float(pts[0]) - self.x0) // self.cell), 0), self.nx - 1)
-            row = min(max(int((float(pts[1]) - self.y0) // self.cell), 0), self.ny - 1)
-            return np.array([row], dtype=np.intp), np.array([col], dtype=np.intp)
+        if pts.shape == (2,):
+            pts = pts[None, :]
+        if pts.ndim == 2 and len(pts) <= 8:  # a few points: plain floats (same floor division)
+            x0, y0, c, nx, ny = self.x0, self.y0, self.cell, self.nx - 1, self.ny - 1
+            xy = pts.tolist()
+            try:
+                cols = [min(max(int((x - x0) // c), 0), nx) for x, _ in xy]
+                rows = [min(max(int((y - y0) // c), 0), ny) for _, y in xy]
+                return np.array(rows, dtype=np.intp), np.array(cols, dtype=np.intp)
+            except (ValueError, OverflowError):  # a non-finite point: the array path below
+                pass
         pts = np.atleast_2d(pts)
         col = ((pts[:, 0] - self.x0) // self.cell).astype(np.intp)
         row = ((pts[:, 1] - self.y0) // self.cell).astype(np.intp)
