@@ -207,7 +207,11 @@ class Agent:
     # -- helpers ------------------------------------------------------------------------
     @property
     def target(self) -> np.ndarray | None:
-        """The target p_i^t; setting it wakes the controller (:meth:`controller`)."""
+        """The target p_i^t; setting it wakes the controller (:meth:`controller`).
+
+        Set it before the CONTROL phase of an instant (``decide`` runs in DECIDE):
+        the controller then tracks it from that instant on.
+        """
         return self._target
 
     @target.setter
