@@ -34,6 +34,7 @@ j's ``receive`` joins them into M_j (:meth:`InformationMap.merge`).
 from __future__ import annotations
 
 import math
+import mmap
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -135,7 +136,8 @@ class Agent:
         self.map = InformationMap(world.grid)
         self.inbox = simpy.Store(env)
         self.radio = channel.attach(i, self.inbox)
-        self.target: np.ndarray | None = None
+        self._sleep: simpy.Event | None = None  # the controller's, while nothing needs it
+        self._target: np.ndarray | None = None
         self.target_since = 0
         self.neighbours: dict[int, targeting.Report] = {}
         self._heard: dict[int, int] = {}  # tick of the last message from each agent
@@ -203,6 +205,30 @@ class Agent:
                 proc.interrupt("agent failed")
 
     # -- helpers ------------------------------------------------------------------------
+    @property
+    def target(self) -> np.ndarray | None:
+        """The target p_i^t; setting it wakes the controller (:meth:`controller`).
+
+        Set it before the CONTROL phase of an instant (``decide`` runs in DECIDE):
+        the controller then tracks it from that instant on.
+        """
+        return self._target
+
+    @target.setter
+    def target(self, value: np.ndarray | None) -> None:
+        self._target = value
+        self.wake(now=True)
+
+    def wake(self, now: bool) -> None:
+        """Wake a sleeping controller for its next control instant.
+
+        Args:
+            now: The current instant counts if it is a control instant (the caller
+                runs before the CONTROL phase, e.g. a target chosen in DECIDE).
+        """
+        if self._sleep is not None and not self._sleep.triggered:
+            self._sleep.succeed(now)
+
     @property
     def p(self) -> np.ndarray:
         """Own position (the agent localises itself, Sec. 3)."""
@@ -366,19 +392,30 @@ class Agent:
         """SimPy process: choose what u_gamma tracks: the target (eq. 13) or p_tt (eqs. 19-22).
 
         The force laws themselves (eqs. 9-13, 21) are evaluated for all agents at
-        once in the physics step (``Simulation.control_input``), each row from
-        that agent's own measurements and the reference set here.
+        once in the physics step (``Simulation.physics``), each row from that
+        agent's own measurements and the reference set here.
+
+        It steps every ``sim.control_period`` while its output can change: while
+        circumnavigating, while an obstacle is within d_tan, or before the first
+        target. Otherwise the reference is the fixed target and a step would
+        change nothing (``Circumnavigator.step`` in TRACK mode with no obstacle
+        within d_tan is the identity), so it sleeps until the target changes
+        (:attr:`target`) or the physics sees an obstacle within d_tan
+        (:meth:`wake`), and resumes at the next control instant: the reference
+        it sets is the same, step for step, as if it had never slept.
         """
+        env = self.env
         period = ticks(self.cfg.sim.control_period)
         state, i, nav = self.state, self.i, self.nav
-        obstacles = self.world.ident != WALL
-        columns = np.flatnonzero(obstacles)
-        yield at_phase(self.env, CONTROL)
+        sensors = self.sensors
+        obstacles = len(np.flatnonzero(self.world.ident != WALL)) > 0
+        d_tan = self.cfg.circumnavigation.d_tan
+        yield at_phase(env, CONTROL)
         while True:
-            target = self.target if self.target is not None else self.p
-            if nav is not None and len(columns):
-                c = self.sensors.contact
-                k = columns[int(np.argmin(c.distance[i, columns]))]
+            target = self._target if self._target is not None else self.p
+            if nav is not None and obstacles:
+                c = sensors.contact
+                k = int(sensors.nearest[i])
                 event = nav.step(
                     self.p,
                     self.v,
@@ -386,19 +423,32 @@ class Agent:
                     c.point[i, k],
                     float(c.distance[i, k]),
                     int(c.ident[k]),
-                    seconds(self.env.now),
+                    seconds(env.now),
                 )
                 if event is not None:
                     self._event(f"circumnavigation_{event}", nav.obstacle)
                 state.tangential[i] = nav.active
                 state.ref[i] = nav.p_tt if nav.active else target
+                busy = nav.mode != TRACK or sensors.nearest_distance[i] < d_tan
             else:
                 state.ref[i] = target
-            yield until_next(self.env, period, CONTROL)
+                busy = False
+            if busy or self._target is None:
+                yield until_next(env, period, CONTROL)
+                continue
+            self._sleep = env.event()
+            now = yield self._sleep
+            self._sleep = None
+            if now and env.now % period == 0:
+                yield at_phase(env, CONTROL)
+            else:
+                yield until_next(env, period, CONTROL)
 
     # -- radio ----------------------------------------------------------------------------------
     def beacons(self):
-        """SimPy process: broadcast position and target every beacon period."""
+        """SimPy process: broadcast position and target every beacon period (if it has a radio)."""
+        if not getattr(self.radio, "enabled", True):
+            return
         period = ticks(self.cfg.comm.beacon_period)
         yield at_phase(self.env, SEND)
         while True:
@@ -430,7 +480,7 @@ class Agent:
         """
         src = self.map if self.own is None else self.own
         mine = src.m
-        view = self.peer_view.setdefault(j, np.zeros_like(mine))
+        view = self._view(j)
         full = self.cfg.comm.map_policy == "full" or (
             refresh is not None and now - self._last_full.get(j, -refresh) >= refresh
         )
@@ -459,6 +509,13 @@ class Agent:
             self.radio.send(MAP, payload, dest=j, part=k, parts=len(packets))
         view[r0:r1] = join(view[r0:r1], region)
 
+    def _view(self, j: int) -> np.ndarray:
+        """What peer j is known to have (created empty on first use, see :func:`_lazy_zeros`)."""
+        view = self.peer_view.get(j)
+        if view is None:
+            view = self.peer_view[j] = _lazy_zeros(self.map.m.shape)
+        return view
+
     def receive(self):
         """SimPy process: handle each delivered message."""
         while True:
@@ -484,5 +541,23 @@ class Agent:
                 rows, region = decode_map(msg.payload)
                 self.map.merge(region, rows)
                 # The sender has everything it sent: no need to send it back.
-                view = self.peer_view.setdefault(msg.sender, np.zeros_like(self.map.m))
+                view = self._view(msg.sender)
                 view[rows] = join(view[rows], region)
+
+
+def _lazy_zeros(shape: tuple[int, int]) -> np.ndarray:
+    """An int8 grid of zeros whose memory is taken only by the pages written.
+
+    A peer view is written only in the row bands exchanged with that peer, and a
+    large team holds thousands of views. Large grids therefore live on an
+    anonymous memory map (fresh zero pages until written): ``np.zeros`` gives
+    that only while the allocator happens to map the block, not once freed
+    blocks are reused.
+    """
+    size = shape[0] * shape[1]
+    if size >= 1 << 16:
+        try:
+            return np.frombuffer(mmap.mmap(-1, size), dtype=np.int8).reshape(shape)
+        except OSError:  # out of memory maps: an ordinary array
+            pass
+    return np.zeros(shape, dtype=np.int8)
