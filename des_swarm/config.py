@@ -166,6 +166,25 @@ class RecalcConfig:
     neighbour_timeout: float = _f(
         1.0, "a neighbour report older than this (s) is ignored by targeting", *_pos
     )
+    progress_timeout: float = _f(
+        30.0,
+        "a target the agent has come no closer to (by progress_min) for this long (s) is "
+        "unreachable: set aside for aside_time; 0 = off (the paper)",
+        *_nonneg,
+    )
+    progress_min: float = _f(1.0, "approach (m) that counts as progress to the target", *_pos)
+    aside_time: float = _f(
+        60.0,
+        "how long (s) a set-aside target's disc (too_close_factor * r_s) is avoided",
+        *_pos,
+    )
+    stuck_window: float = _f(
+        10.0,
+        "an agent that stays within stuck_radius for this long (s), stalled or oscillating, "
+        "sets its target aside; 0 = off (the paper)",
+        *_nonneg,
+    )
+    stuck_radius: float = _f(2.0, "radius (m) of the stuck detector", *_pos)
 
 
 @dataclass(frozen=True)
@@ -188,6 +207,11 @@ class CircumnavigationConfig:
         *_nonneg,
     )
     stall_speed: float = _f(0.5, "speed (m/s) below which a circumnavigating agent stalls", *_pos)
+    lap_release: bool = _f(
+        True,
+        "after a full lap round one obstacle (heading turned 360 deg) without reaching the "
+        "target, set the target aside and leave the obstacle (false: the paper)",
+    )
 
 
 @dataclass(frozen=True)
@@ -226,6 +250,34 @@ class RecognitionConfig:
         *_pos,
     )
     share_shapes: bool = _f(False, "also broadcast a recognised shape as a compact 'shape' message")
+    hull_fill: bool = _f(
+        True,
+        "occupy the cells inside the convex hull of an obstacle's sensed boundary points "
+        "(own and received); false: the paper",
+    )
+    arc_fit: bool = _f(
+        True,
+        "recognise a circle from a sensed arc by a least-squares fit, accepted only when "
+        "tight (arc_*); false: the paper",
+    )
+    arc_min_deg: float = _f(90.0, "arc (deg) the points must cover for arc_fit", *_pos)
+    arc_fit_tol: float = _f(
+        0.01, "arc_fit: largest distance (m) of a point from the fitted circle", *_pos
+    )
+    arc_max_gap: float = _f(
+        1.5, "arc_fit: longest stretch (m) of the covered arc without a point", *_pos
+    )
+    share_boundary: bool = _f(
+        True,
+        "broadcast sensed boundary points ('boundary' messages) so agents pool one "
+        "obstacle's contour; false: each agent uses its own points",
+    )
+    boundary_spacing: float = _f(
+        0.25, "lattice (m) on which boundary points are stored and sent once", *_pos
+    )
+    boundary_period: float = _f(
+        1.0, "period (s) of boundary messages and of the hull and arc fills", *_pos
+    )
 
 
 @dataclass(frozen=True)

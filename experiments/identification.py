@@ -2,6 +2,15 @@
 
 Usage: python experiments/identification.py [SCENARIO.toml ...] [--seeds 5] [--t-max 200]
        [--set KEY=VALUE ...] [--workers 2]
+       python experiments/identification.py --families paper,convex,crowded,near_walls
+       [--seeds 10] [--t-max 400] [--set KEY=VALUE ...] [--workers 2] [--csv rows.csv]
+
+With ``--families`` (names from ``experiments/scenes.py``), every seed draws a
+fresh scene of that family and runs it once with the same seed; the table has
+one row per family: completion (100 % identification within t_max), median and
+max time to 100 % over the completed runs, false cells (filled cells whose
+centre is free, summed), and recall (share of obstacle cells marked occupied:
+mean and minimum). The failed runs are listed with what was left unknown.
 
 Default scenarios: experiments/paper.toml and experiments/scenarios/*.toml. Prints one
 row per scenario and obstacle: kind, how many seeds recognised it, median time of the
@@ -13,15 +22,66 @@ against the ground truth.
 from __future__ import annotations
 
 import argparse
+import sys
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import pandas as pd
 
 import des_swarm as ds
-from des_swarm.config import parse_overrides
+from des_swarm.config import from_dict, parse_overrides
 
 HERE = Path(__file__).parent
+sys.path.insert(0, str(HERE))
+import scenes  # noqa: E402
+
+
+def family_run(job: tuple[str, int, dict]) -> dict:
+    """Run a fresh scene of one family with one seed; one row."""
+    family, seed, overrides = job
+    cfg = from_dict(scenes.scene(family, seed)).replace(overrides)
+    r = ds.run(cfg, seed=seed)
+    s = r.summary
+    team, truth = r.maps["team"], r.maps["truth"]
+    inside = truth == -1
+    unknown = team == 0
+    which = r.config.world.obstacles
+    left = sorted(
+        {
+            k
+            for k in range(len(which))
+            if s[f"obstacle_{k}_known"] is not None and s[f"obstacle_{k}_known"] < 1.0
+        }
+    )
+    return {
+        "family": family,
+        "seed": seed,
+        "completed": s["completed"],
+        "time_to_100": s["time_to_coverage_100"],
+        "coverage": s["coverage"],
+        "false_cells": s["fill_false_cells"],
+        "recall": float((team[inside] == -1).mean()) if inside.any() else 1.0,
+        "unknown_free": int((unknown & ~inside).sum()),
+        "unknown_inside": int((unknown & inside).sum()),
+        "obstacles_left": " ".join(str(k) for k in left),
+        "wall_time": s["wall_time"],
+    }
+
+
+def families_table(df: pd.DataFrame) -> pd.DataFrame:
+    """One row per family: completion, time to 100 %, false cells, recall."""
+    g = df.groupby("family", sort=False)
+    return pd.DataFrame(
+        {
+            "completion": g["completed"].apply(lambda x: f"{x.sum()}/{len(x)}"),
+            "median_time_to_100_s": g["time_to_100"].median(),
+            "max_time_to_100_s": g["time_to_100"].max(),
+            "false_cells": g["false_cells"].sum(),
+            "recall_mean": g["recall"].mean(),
+            "recall_min": g["recall"].min(),
+            "wall_s_mean": g["wall_time"].mean(),
+        }
+    )
 
 
 def one(job: tuple[str, int, dict]) -> list[dict]:
@@ -60,7 +120,24 @@ def main() -> None:
     ap.add_argument("--set", dest="overrides", action="append", default=[])
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--csv", help="also write the per-run rows here")
+    ap.add_argument("--families", help="comma-separated scene families (experiments/scenes.py)")
     args = ap.parse_args()
+    if args.families:
+        fams = args.families.split(",")
+        overrides = {"sim.t_max": args.t_max, **parse_overrides(args.overrides)}
+        jobs = [(f, seed, overrides) for f in fams for seed in range(args.seeds)]
+        with ProcessPoolExecutor(args.workers) as pool:
+            df = pd.DataFrame(list(pool.map(family_run, jobs)))
+        if args.csv:
+            df.to_csv(args.csv, index=False)
+        with pd.option_context("display.width", 200, "display.max_columns", 20):
+            print(families_table(df).round(3).to_string())
+            failed = df[~df.completed]
+            if len(failed):
+                print("\nnot completed:")
+                cols = ["family", "seed", "coverage", "unknown_free", "unknown_inside"]
+                print(failed[cols + ["obstacles_left"]].to_string(index=False))
+        return
     paths = args.scenarios or [str(HERE / "paper.toml")] + sorted(
         str(p) for p in (HERE / "scenarios").glob("*.toml")
     )

@@ -14,7 +14,11 @@ robot would send:
   message that the receiver can apply on its own; the lattice join makes
   any subset of them safe to apply;
 * ``shape`` (optional, ``recognition.share_shapes``): a recognised obstacle,
-  a circle in 15 bytes, a polygon in 3 + 8 per vertex.
+  a circle in 15 bytes, a polygon in 3 + 8 per vertex;
+* ``boundary`` (``recognition.share_boundary``): closest points of one
+  obstacle that the sender sensed or heard of since its last such message,
+  4 + 8 bytes per point (float32 pairs), so that the agents near one
+  obstacle pool what they sensed of it (:class:`des_swarm.model.recognition.BoundaryStore`).
 
 Extension point: a new kind needs an ``encode_*``/``decode_*`` pair here and
 a branch in :meth:`des_swarm.sim.agent.Agent.receive`.
@@ -34,10 +38,12 @@ from ..model.recognition import Circle, Polygon
 BEACON = "beacon"
 MAP = "map"
 SHAPE = "shape"
+BOUNDARY = "boundary"
 
 _BEACON = struct.Struct("<dffff")  # time (s), p_x, p_y, target_x, target_y
 _MAP_HEADER = struct.Struct("<HHH")  # first row, number of rows, number of columns
 _SHAPE_HEADER = struct.Struct("<HB")  # obstacle id, number of vertices (0: a circle)
+_BOUNDARY_HEADER = struct.Struct("<HH")  # obstacle id, number of points
 
 
 @dataclass(frozen=True, slots=True)
@@ -155,3 +161,27 @@ def decode_shape(payload: bytes) -> tuple[int, Circle | Polygon]:
         return k, Circle((x, y), r)
     flat = struct.unpack(f"<{2 * nv}f", body)
     return k, Polygon(tuple(zip(flat[::2], flat[1::2], strict=True)))
+
+
+def encode_boundary(obstacle: int, points: np.ndarray, max_payload: float) -> list[bytes]:
+    """Boundary payloads: the points of one obstacle as float32 pairs, split to fit.
+
+    Each payload is a complete message (any subset can be applied), at most
+    ``max_payload`` bytes and at most 65535 points.
+    """
+    pts = np.asarray(points, dtype="<f4").reshape(-1, 2)
+    room = (max_payload - _BOUNDARY_HEADER.size) // 8
+    per = int(min(65535, room if room != float("inf") else 65535))
+    if per < 1:
+        raise ValueError(f"max_payload = {max_payload} holds no boundary point")
+    return [
+        _BOUNDARY_HEADER.pack(obstacle, len(chunk)) + chunk.tobytes()
+        for chunk in (pts[i : i + per] for i in range(0, len(pts), per))
+    ]
+
+
+def decode_boundary(payload: bytes) -> tuple[int, np.ndarray]:
+    """Inverse of :func:`encode_boundary` for one payload: (obstacle id, points (n, 2))."""
+    k, n = _BOUNDARY_HEADER.unpack_from(payload)
+    body = np.frombuffer(payload, dtype="<f4", count=2 * n, offset=_BOUNDARY_HEADER.size)
+    return k, body.reshape(n, 2).astype(float)

@@ -24,6 +24,13 @@ obstacle briefly (eq. 23 fires while its target lies inside the obstacle) and
 comes back, it continues its lap instead of reversing, so the lap that
 recognition needs is completed. Off, the sense is the sign of beta at each
 activation, as in the paper. A stalled agent (``stall_time``) reverses.
+
+Lap release (``circumnavigation.lap_release``, not in the paper): the agent
+counts how far its heading has turned while it circumnavigates one obstacle;
+after a full lap (360 deg) without leaving it, :meth:`Circumnavigator.step`
+reports ``"lap"``. The agent then sets its target aside (it lies behind or
+inside the obstacle, out of reach) and the navigator goes back to TRACK, so
+no agent circles an obstacle for longer than one lap on one target.
 """
 
 from __future__ import annotations
@@ -49,6 +56,7 @@ class Params:
     keep_sense: bool = True  # turn the same way round an obstacle met before
     stall_time: float = 5.0  # s slower than stall_speed while circumnavigating: reverse (0 = never)
     stall_speed: float = 0.5  # m/s
+    lap_release: bool = False  # report "lap" after a full turn round one obstacle
 
 
 def _angle(a: np.ndarray, b: np.ndarray) -> float:
@@ -97,6 +105,9 @@ class Circumnavigator:
         self.p_tt: np.ndarray | None = None
         self._senses: dict[int | None, int] = {}  # turning sense used round each obstacle
         self._slow_since: float | None = None
+        self._turned = 0.0  # heading rotation (rad) round the current obstacle
+        self._heading: np.ndarray | None = None
+        self._last_ob: int | None = None
 
     def step(
         self,
@@ -120,7 +131,8 @@ class Circumnavigator:
             now: Simulated time (s), for the stall detector.
 
         Returns:
-            ``"start"``, ``"round"``, ``"follow"``, ``"leave"``, ``"reverse"`` or ``None``.
+            ``"start"``, ``"round"``, ``"follow"``, ``"leave"``, ``"reverse"``, ``"lap"``
+            or ``None``.
         """
         prm = self.params
         to_target = target - p
@@ -162,7 +174,28 @@ class Circumnavigator:
             self.sense = -self.sense
             self._senses[self.obstacle] = self.sense
             event = "reverse"
+        if prm.lap_release and self._lapped(heading, speed):
+            self.mode = TRACK
+            self.p_tt = None
+            event = "lap"
         return event
+
+    def _lapped(self, heading: np.ndarray, speed: float) -> bool:
+        """Whether the heading has turned a full lap round the current obstacle."""
+        if self.mode == TRACK:
+            self._turned, self._heading, self._last_ob = 0.0, None, None
+            return False
+        if self.obstacle != self._last_ob:
+            self._turned, self._heading, self._last_ob = 0.0, None, self.obstacle
+        if speed > 1e-9:
+            h = heading / speed
+            if self._heading is not None:
+                self._turned += _angle(self._heading, h)
+            self._heading = h
+        if abs(self._turned) >= 2 * math.pi:
+            self._turned, self._heading = 0.0, None
+            return True
+        return False
 
     def _stalled(self, speed: float, now: float) -> bool:
         """Stuck while circumnavigating (e.g. two agents meeting head-on in a narrow passage)?

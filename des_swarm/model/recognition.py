@@ -19,6 +19,19 @@ Deviations from the paper, each chosen so that a wrong shape is never produced:
   (default one full lap) in addition to the paper's three quadrant transitions; set it to
   0 for the paper's rule alone.
 * Every shape is verified against the stored points before it is returned.
+
+Beyond the paper (each switchable in ``[recognition]``, see ``docs/design.md``):
+
+* :class:`BoundaryStore` keeps every closest point an agent sensed or heard of,
+  per obstacle, on a ``spacing`` lattice, so that several agents pool one
+  obstacle's boundary (``recognition.share_boundary``).
+* :func:`hull_cells` (``recognition.hull_fill``): the convex hull of sensed
+  boundary points of one convex obstacle lies inside it, so every cell centre
+  strictly inside the hull is occupied. No shape, no lap and no chain of
+  difference vectors is needed; a wrong fill is impossible with exact points.
+* :func:`arc_circle` (``recognition.arc_fit``): a circle fitted to a sensed arc
+  (least squares), accepted only when the arc is long and densely sampled and
+  every point lies on the fit within a tight tolerance.
 """
 
 from __future__ import annotations
@@ -29,10 +42,13 @@ from dataclasses import dataclass
 import numpy as np
 
 __all__ = [
+    "BoundaryStore",
     "Circle",
     "ObstacleRecognizer",
     "Polygon",
     "RecognitionParams",
+    "arc_circle",
+    "hull_cells",
     "circle_cells",
     "circle_from_extrema",
     "difference_vector",
@@ -644,3 +660,153 @@ def polygon_vertex_cells(
             continue
         mask &= (e[0] * (yc - a[1]) - e[1] * (xc - a[0])) / length > margin
     return mask
+
+
+# --------------------------------------------------------------------------- pooled boundary
+
+
+class BoundaryStore:
+    """Sensed boundary points of every obstacle, own and received, on a lattice.
+
+    A point is kept only if its lattice cell (side ``spacing``) holds none yet,
+    so a point heard twice, or sensed again on the next lap, is stored once and
+    the store of one obstacle grows with its perimeter, not with time.
+    ``fresh`` holds the points added since :meth:`take_fresh`, to be sent on.
+    """
+
+    def __init__(self, spacing: float):
+        if not spacing > 0:
+            raise ValueError(f"spacing must be > 0, got {spacing}")
+        self.spacing = spacing
+        self._keys: dict[int, set[tuple[int, int]]] = {}
+        self._points: dict[int, list[tuple[float, float]]] = {}
+        self.fresh: dict[int, list[tuple[float, float]]] = {}
+        self.version: dict[int, int] = {}  # grows whenever points of that obstacle are added
+
+    def add(self, k: int, points: np.ndarray, relay: bool = True) -> int:
+        """Store the points of obstacle ``k`` not yet on the lattice; returns how many.
+
+        With ``relay`` false the new points are stored but not marked fresh (not sent on).
+        """
+        keys = self._keys.setdefault(k, set())
+        pts = self._points.setdefault(k, [])
+        added = 0
+        for x, y in np.asarray(points, dtype=float).reshape(-1, 2):
+            key = (math.floor(x / self.spacing), math.floor(y / self.spacing))
+            if key in keys:
+                continue
+            keys.add(key)
+            pts.append((float(x), float(y)))
+            if relay:
+                self.fresh.setdefault(k, []).append((float(x), float(y)))
+            added += 1
+        if added:
+            self.version[k] = self.version.get(k, 0) + 1
+        return added
+
+    def points(self, k: int) -> np.ndarray:
+        """All stored points of obstacle ``k``, shape (n, 2)."""
+        return np.array(self._points.get(k, []), dtype=float).reshape(-1, 2)
+
+    def take_fresh(self) -> dict[int, np.ndarray]:
+        """The points added since the last call, by obstacle; then forget them as fresh."""
+        out = {k: np.array(v, dtype=float) for k, v in self.fresh.items() if v}
+        self.fresh = {}
+        return out
+
+    @property
+    def obstacles(self) -> list[int]:
+        """Obstacles with at least one stored point."""
+        return sorted(k for k, v in self._points.items() if v)
+
+
+def hull_cells(
+    xc: np.ndarray, yc: np.ndarray, points: np.ndarray, margin: float = 1e-3
+) -> np.ndarray:
+    """Cells whose centre lies inside the convex hull of ``points`` by more than ``margin``.
+
+    For exact boundary points of one convex obstacle the hull lies inside the
+    obstacle, so every such cell is occupied (not in the paper; ``margin``
+    absorbs the float32 rounding of points received over the radio).
+
+    Args:
+        xc: Cell-centre x coordinates (columns), increasing.
+        yc: Cell-centre y coordinates (rows), increasing.
+        points: Boundary points of one obstacle, shape (n, 2).
+        margin: A centre must be at least this far inside every hull side.
+
+    Returns:
+        Bool mask of shape (len(yc), len(xc)).
+    """
+    xc = np.asarray(xc, dtype=float)
+    yc = np.asarray(yc, dtype=float)
+    out = np.zeros((len(yc), len(xc)), dtype=bool)
+    hull = _convex_hull(points)
+    if len(hull) < 3:
+        return out
+    c0, c1 = _section(xc, float(hull[:, 0].min()), float(hull[:, 0].max()))
+    r0, r1 = _section(yc, float(hull[:, 1].min()), float(hull[:, 1].max()))
+    if c1 <= c0 or r1 <= r0:
+        return out
+    x = xc[None, c0:c1]
+    y = yc[r0:r1, None]
+    mask = np.ones((r1 - r0, c1 - c0), dtype=bool)
+    for i in range(len(hull)):
+        a, b = hull[i - 1], hull[i]
+        e = b - a
+        length = math.hypot(e[0], e[1])
+        if length == 0.0:
+            continue
+        mask &= (e[0] * (y - a[1]) - e[1] * (x - a[0])) / length > margin
+    out[r0:r1, c0:c1] = mask
+    return out
+
+
+def arc_circle(
+    points: np.ndarray,
+    min_arc_deg: float,
+    fit_tol: float,
+    max_gap: float,
+    max_radius: float,
+) -> Circle | None:
+    """A circle from a sensed arc (not in the paper): least squares, accepted only if tight.
+
+    The algebraic (Kasa) fit ``x^2 + y^2 + D x + E y + F = 0`` is accepted when
+    (i) every point lies within ``fit_tol`` of the fitted circle, (ii) the
+    points cover an arc of at least ``min_arc_deg`` around its centre, (iii)
+    no stretch of that arc longer than ``max_gap`` holds no point (so vertices
+    of a polygon, which lie on a circle, never pass: the sides between them
+    are sampled too and lie off it), and (iv) the radius is below
+    ``max_radius`` (points on one straight side fit a huge circle).
+
+    Returns:
+        The circle, with ``tol`` = ``fit_tol`` (the fill margin), or ``None``.
+    """
+    pts = np.asarray(points, dtype=float).reshape(-1, 2)
+    if len(pts) < 8:
+        return None
+    mean = pts.mean(axis=0)
+    q = pts - mean  # centred for a well-conditioned fit
+    a = np.column_stack([q, np.ones(len(q))])
+    b = -(q * q).sum(axis=1)
+    sol, *_ = np.linalg.lstsq(a, b, rcond=None)
+    cx, cy = -sol[0] / 2, -sol[1] / 2
+    r2 = cx * cx + cy * cy - sol[2]
+    if not r2 > 0:
+        return None
+    r = math.sqrt(r2)
+    if r >= max_radius:
+        return None
+    dev = np.abs(np.hypot(q[:, 0] - cx, q[:, 1] - cy) - r)
+    if dev.max() > fit_tol:
+        return None
+    ang = np.sort(np.arctan2(q[:, 1] - cy, q[:, 0] - cx))
+    gaps = np.diff(np.concatenate([ang, ang[:1] + 2 * math.pi]))
+    largest = int(np.argmax(gaps))
+    if math.degrees(2 * math.pi - gaps[largest]) < min_arc_deg:
+        return None
+    inner = np.delete(gaps, largest)  # the arc's own gaps, without the unsensed rest
+    if len(inner) and float(inner.max()) * r > max_gap:
+        return None
+    centre = (float(cx + mean[0]), float(cy + mean[1]))
+    return Circle(center=centre, radius=r, tol=fit_tol + float(dev.max()))

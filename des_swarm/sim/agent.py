@@ -14,6 +14,9 @@ phases of :mod:`des_swarm.clock`):
 * :meth:`Agent.beacons` (``comm.beacon_period``): broadcast position and target.
 * :meth:`Agent.map_exchange` (``comm.map_period``): send each fresh neighbour
   the part of M_i it is not known to have.
+* :meth:`Agent.boundary_exchange` (``recognition.boundary_period``, with
+  ``recognition.share_boundary``): broadcast the boundary points new to the
+  agent, so that the agents round one obstacle pool its contour.
 * :meth:`Agent.receive`: take messages from the inbox as the channel
   delivers them; beacons update the neighbour table, maps are joined into M_i.
 
@@ -43,12 +46,15 @@ import simpy
 from ..clock import CONTROL, DECIDE, SEND, SENSE, at_phase, seconds, ticks, until_next
 from ..comm.messages import (
     BEACON,
+    BOUNDARY,
     MAP,
     SHAPE,
     decode_beacon,
+    decode_boundary,
     decode_map,
     decode_shape,
     encode_beacon,
+    encode_boundary,
     encode_map_packets,
     encode_shape,
 )
@@ -57,11 +63,14 @@ from ..model.circumnavigation import TRACK, Circumnavigator
 from ..model.circumnavigation import Params as NavParams
 from ..model.infomap import OCCUPIED, UNIDENTIFIED, InformationMap, join, newer
 from ..model.recognition import (
+    BoundaryStore,
     Circle,
     ObstacleRecognizer,
     Polygon,
     RecognitionParams,
+    arc_circle,
     circle_cells,
+    hull_cells,
     polygon_cells,
     polygon_vertex_cells,
 )
@@ -159,6 +168,7 @@ class Agent:
                     cn.keep_sense,
                     cn.stall_time,
                     cn.stall_speed,
+                    cn.lap_release,
                 )
             )
             if cn.enabled
@@ -177,16 +187,24 @@ class Agent:
         self._irregular: set[int] = set()
         self.shapes: dict[int, Circle | Polygon] = {}  # recognised, by obstacle id
         self.filled = np.zeros(world.grid.shape, dtype=bool)  # cells this agent filled
-        self.processes = [
-            self.env.process(self._until_stopped(proc()))
-            for proc in (
-                self.sensing,
-                self.controller,
-                self.beacons,
-                self.map_exchange,
-                self.receive,
-            )
-        ]
+        # Pooled boundary points (hull fill, arc fit, boundary messages), and what was
+        # last evaluated of each obstacle.
+        self.boundary = BoundaryStore(rc.boundary_spacing)
+        self._pooled = rc.enabled and (rc.hull_fill or rc.arc_fit or rc.share_boundary)
+        self._evaluated: dict[int, int] = {}
+        self._hull_logged: set[int] = set()
+        # Targets set aside (unreachable, stuck, lapped): (point, until when in s).
+        self.aside: list[tuple[np.ndarray, float]] = []
+        self._best_d = math.inf  # closest the agent has come to its target (m) ...
+        self._best_t = 0.0  # ... and when it last came closer by progress_min (s)
+        self._anchor = self.p.copy()  # stuck detector: where the agent was ...
+        self._anchor_t = 0.0  # ... since when (s)
+        self._lapped = False  # the navigator reported a full lap since the last decision
+        self._done = False
+        procs = [self.sensing, self.controller, self.beacons, self.map_exchange, self.receive]
+        if self._pooled and rc.share_boundary:
+            procs.append(self.boundary_exchange)
+        self.processes = [self.env.process(self._until_stopped(proc())) for proc in procs]
 
     @staticmethod
     def _until_stopped(body):
@@ -224,11 +242,19 @@ class Agent:
         period = ticks(self.cfg.sensing.period)
         r_s = self.cfg.sensing.r_s
         sensors = self.sensors
+        pool_every = max(1, round(self.cfg.recognition.boundary_period / self.cfg.sensing.period))
+        tick = 0
         while True:
             points, _, _, ids = sensors.obstacles(self.i, r_s, walls=False)
             self.sense(self.p.copy(), r_s, points)
             if self.cfg.recognition.enabled:
                 self.recognise(points, ids)
+            if self._pooled:
+                for k in np.unique(ids).tolist():
+                    self.boundary.add(int(k), points[ids == k])
+                if tick % pool_every == 0:
+                    self.pool_fill()
+            tick += 1
             yield at_phase(self.env, DECIDE)
             self.decide()
             yield until_next(self.env, period, SENSE)
@@ -273,7 +299,8 @@ class Agent:
         nav = self.nav
         fed = set(ids.tolist()) if nav is not None and nav.mode != TRACK else set()
         for j in self._following - fed:
-            self.recognizers[j].interrupt()
+            if j in self.recognizers:  # none for an obstacle known before it was followed
+                self.recognizers[j].interrupt()
         self._following = fed
         for k in sorted(fed):
             if k in self.shapes:
@@ -309,6 +336,48 @@ class Agent:
         self.filled |= mask
         return self.map.occupy_mask(mask)
 
+    def pool_fill(self) -> None:
+        """Fill from the pooled boundary points of every obstacle that gained some.
+
+        Not in the paper (``docs/design.md``): ``recognition.arc_fit`` recognises
+        a circle from a tight fit to a sensed arc; ``recognition.hull_fill``
+        occupies the cells inside the convex hull of the points, which lies
+        inside the (convex) obstacle.
+        """
+        rc = self.cfg.recognition
+        grid = self.world.grid
+        for k in self.boundary.obstacles:
+            version = self.boundary.version.get(k, 0)
+            if self._evaluated.get(k) == version:
+                continue
+            self._evaluated[k] = version
+            pts = self.boundary.points(k)
+            if rc.arc_fit and k not in self.shapes:
+                extent = math.hypot(grid.nx * grid.cell, grid.ny * grid.cell)
+                circle = arc_circle(pts, rc.arc_min_deg, rc.arc_fit_tol, rc.arc_max_gap, extent)
+                if circle is not None:
+                    self.shapes[k] = circle
+                    cells = self._fill(k)
+                    self._event("recognised", k, f"circle (arc fit) {cells} cells")
+                    if rc.share_shapes:
+                        self.radio.send(SHAPE, encode_shape(k, circle))
+            if rc.hull_fill and not isinstance(self.shapes.get(k), Circle):
+                cells = self._mark(hull_cells(grid.xc, grid.yc, pts))
+                if cells and k not in self._hull_logged:
+                    self._hull_logged.add(k)
+                    self._event("hull_fill", k, f"{cells} cells")
+
+    def _mark(self, mask: np.ndarray) -> int:
+        """Occupy the cells of ``mask`` that this agent proved inside an obstacle."""
+        if self.own is not None:
+            self.own.occupy_mask(mask)
+        mask = mask & (self.map.m != OCCUPIED)
+        if not mask.any():
+            return 0
+        self.knowledge.learnt(mask, self.env.now)
+        self.filled |= mask
+        return self.map.occupy_mask(mask)
+
     def _event(self, kind: str, obstacle: int | None, detail: str = "") -> None:
         self.events.append(EventRecord(seconds(self.env.now), self.i, kind, obstacle, detail))
 
@@ -329,13 +398,54 @@ class Agent:
             self.cfg.recalc,
         )
         if decision.reason is None:
+            blocked = self._blocked(seconds(self.env.now))
+            if blocked is None:
+                return
+            self._set_aside()
+            self._choose(blocked, neighbours)
             return
         if decision.swap_with is not None:
             self._set_target(neighbours[decision.swap_with].target.copy(), decision.reason)
             return
         self._choose(decision.reason, neighbours, decision.exclude)
 
+    def _blocked(self, now: float) -> str | None:
+        """Why the current target is out of reach, or None (not in the paper).
+
+        ``"lap"``: the navigator went once round an obstacle on this target;
+        ``"unreachable"``: no progress_min of approach for progress_timeout;
+        ``"stuck"``: the agent stayed within stuck_radius for stuck_window,
+        stalled or oscillating in place.
+        """
+        rc = self.cfg.recalc
+        p = self.p
+        if np.hypot(*(p - self._anchor)) > rc.stuck_radius:
+            self._anchor, self._anchor_t = p.copy(), now
+        if self._done:
+            self._lapped = False
+            return None
+        if self._lapped:
+            self._lapped = False
+            return "lap"
+        d = float(np.hypot(*(p - self.target)))
+        if d < self._best_d - rc.progress_min:
+            self._best_d, self._best_t = d, now
+        if rc.progress_timeout > 0 and now - self._best_t >= rc.progress_timeout:
+            return "unreachable"
+        if rc.stuck_window > 0 and now - self._anchor_t >= rc.stuck_window:
+            self._anchor, self._anchor_t = p.copy(), now
+            return "stuck"
+        return None
+
+    def _set_aside(self) -> None:
+        """Avoid the current target's disc for ``recalc.aside_time``."""
+        now = seconds(self.env.now)
+        self.aside.append((self.target.copy(), now + self.cfg.recalc.aside_time))
+
     def _choose(self, reason: str, neighbours: dict, exclude: tuple = ()) -> None:
+        now = seconds(self.env.now)
+        self.aside = [(q, until) for q, until in self.aside if until > now]
+        exclude = tuple(exclude) + tuple(q for q, _ in self.aside)
         pos = np.array([r.p for r in neighbours.values()]).reshape(-1, 2)
         previous = self.target if self.target is not None else self.p
         new = targeting.select(
@@ -352,11 +462,14 @@ class Agent:
         if new is None:  # map complete: hold position
             new = self.p.copy()
             reason = "done"
+        self._done = reason == "done"
         self._set_target(new, reason)
 
     def _set_target(self, target: np.ndarray, reason: str) -> None:
         self.target = target
         self.target_since = self.env.now
+        self._best_d = float(np.hypot(*(self.p - target)))
+        self._best_t = seconds(self.env.now)
         self.targets.append(
             TargetRecord(seconds(self.env.now), self.i, reason, float(target[0]), float(target[1]))
         )
@@ -390,6 +503,8 @@ class Agent:
                 )
                 if event is not None:
                     self._event(f"circumnavigation_{event}", nav.obstacle)
+                    if event == "lap":
+                        self._lapped = True
                 state.tangential[i] = nav.active
                 state.ref[i] = nav.p_tt if nav.active else target
             else:
@@ -419,6 +534,21 @@ class Agent:
                 if now - self._heard[j] > timeout:
                     continue
                 self.send_map(j, now, refresh)
+            yield until_next(self.env, period, SEND)
+
+    def boundary_exchange(self):
+        """SimPy process: broadcast the boundary points new to this agent (not in the paper).
+
+        Each point goes out once from each agent that learns it (a point heard
+        again is not new), so the pooled contour spreads over several hops
+        with ``comm.relay`` and no message is repeated.
+        """
+        period = ticks(self.cfg.recognition.boundary_period)
+        yield until_next(self.env, period, SEND)
+        while True:
+            for k, pts in sorted(self.boundary.take_fresh().items()):
+                for payload in encode_boundary(k, pts, self.radio.max_payload):
+                    self.radio.send(BOUNDARY, payload)
             yield until_next(self.env, period, SEND)
 
     def send_map(self, j: int, now: int, refresh: int | None) -> None:
@@ -480,6 +610,9 @@ class Agent:
                     self.shapes[k] = shape
                     self._fill(k, shared=True)
                     self._event("shape_received", k, f"from agent {msg.sender}")
+            elif msg.kind == BOUNDARY:
+                k, pts = decode_boundary(msg.payload)
+                self.boundary.add(k, pts, relay=self.cfg.comm.relay)
             elif msg.kind == MAP:
                 rows, region = decode_map(msg.payload)
                 self.map.merge(region, rows)
