@@ -184,7 +184,7 @@ class RecalcConfig:
         "sets its target aside; 0 = off (the paper)",
         *_nonneg,
     )
-    stuck_radius: float = _f(2.0, "radius (m) of the stuck detector", *_pos)
+    stuck_radius: float = _f(3.0, "radius (m) of the stuck detector", *_pos)
 
 
 @dataclass(frozen=True)
@@ -209,8 +209,13 @@ class CircumnavigationConfig:
     stall_speed: float = _f(0.5, "speed (m/s) below which a circumnavigating agent stalls", *_pos)
     lap_release: bool = _f(
         True,
-        "after a full lap round one obstacle (heading turned 360 deg) without reaching the "
+        "after a full lap round one obstacle (bearing turned 360 deg) without reaching the "
         "target, set the target aside and leave the obstacle (false: the paper)",
+    )
+    leave_clear: bool = _f(
+        True,
+        "leave an extremity (eq. 23) only when the agent's map shows no occupied cell on "
+        "the straight line to the target (false: the paper)",
     )
 
 

@@ -38,9 +38,9 @@ import scenes  # noqa: E402
 
 def family_run(job: tuple[str, int, dict]) -> dict:
     """Run a fresh scene of one family with one seed; one row."""
-    family, seed, overrides = job
+    family, seed, overrides, offset = job
     cfg = from_dict(scenes.scene(family, seed)).replace(overrides)
-    r = ds.run(cfg, seed=seed)
+    r = ds.run(cfg, seed=seed + offset)
     s = r.summary
     team, truth = r.maps["team"], r.maps["truth"]
     inside = truth == -1
@@ -56,6 +56,7 @@ def family_run(job: tuple[str, int, dict]) -> dict:
     return {
         "family": family,
         "seed": seed,
+        "run_seed": seed + offset,
         "completed": s["completed"],
         "time_to_100": s["time_to_coverage_100"],
         "coverage": s["coverage"],
@@ -121,11 +122,17 @@ def main() -> None:
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--csv", help="also write the per-run rows here")
     ap.add_argument("--families", help="comma-separated scene families (experiments/scenes.py)")
+    ap.add_argument(
+        "--start-offset",
+        type=int,
+        default=0,
+        help="with --families: run seed = scene seed + this (other starts, same scenes)",
+    )
     args = ap.parse_args()
     if args.families:
         fams = args.families.split(",")
         overrides = {"sim.t_max": args.t_max, **parse_overrides(args.overrides)}
-        jobs = [(f, seed, overrides) for f in fams for seed in range(args.seeds)]
+        jobs = [(f, seed, overrides, args.start_offset) for f in fams for seed in range(args.seeds)]
         with ProcessPoolExecutor(args.workers) as pool:
             df = pd.DataFrame(list(pool.map(family_run, jobs)))
         if args.csv:

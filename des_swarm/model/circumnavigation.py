@@ -26,11 +26,19 @@ recognition needs is completed. Off, the sense is the sign of beta at each
 activation, as in the paper. A stalled agent (``stall_time``) reverses.
 
 Lap release (``circumnavigation.lap_release``, not in the paper): the agent
-counts how far its heading has turned while it circumnavigates one obstacle;
+counts how far its bearing from the obstacle has turned while it
+circumnavigates one obstacle;
 after a full lap (360 deg) without leaving it, :meth:`Circumnavigator.step`
 reports ``"lap"``. The agent then sets its target aside (it lies behind or
 inside the obstacle, out of reach) and the navigator goes back to TRACK, so
 no agent circles an obstacle for longer than one lap on one target.
+
+Clear leave (``circumnavigation.leave_clear``, not in the paper): eq. (23)
+fires as soon as the heading points at the target, even when the target lies
+behind or inside the obstacle; the agent then leaves, meets the obstacle
+again and never gets round it. The agent sets :attr:`Circumnavigator.path_blocked`
+when its map has an occupied cell on the straight line to the target, and
+the navigator does not leave while it is set.
 """
 
 from __future__ import annotations
@@ -108,6 +116,9 @@ class Circumnavigator:
         self._turned = 0.0  # heading rotation (rad) round the current obstacle
         self._heading: np.ndarray | None = None
         self._last_ob: int | None = None
+        # Set by the agent before each step: its map shows an occupied cell on the straight
+        # line to the target, so eq. (23) must not fire (``circumnavigation.leave_clear``).
+        self.path_blocked = False
 
     def step(
         self,
@@ -164,7 +175,7 @@ class Circumnavigator:
             event = "round"
             self.p_tt = round_target(p, self.p_e, prm.d_tan, prm.delta, self.sense)
         elif self.mode == ROUND:
-            if abs(heading_alpha) <= prm.omega:  # eq. (23): leave the extremity
+            if abs(heading_alpha) <= prm.omega and not self.path_blocked:  # eq. (23): leave
                 self.mode = TRACK
                 event = "leave"
                 self.p_tt = None
@@ -174,24 +185,35 @@ class Circumnavigator:
             self.sense = -self.sense
             self._senses[self.obstacle] = self.sense
             event = "reverse"
-        if prm.lap_release and self._lapped(heading, speed):
+        if prm.lap_release and self._lapped(p, point if near else None):
             self.mode = TRACK
             self.p_tt = None
             event = "lap"
         return event
 
-    def _lapped(self, heading: np.ndarray, speed: float) -> bool:
-        """Whether the heading has turned a full lap round the current obstacle."""
+    def _lapped(self, p: np.ndarray, point: np.ndarray | None) -> bool:
+        """Whether the agent has gone a full lap round the current obstacle.
+
+        Counted on the direction from the obstacle point (the sensed one, or
+        p_e while rounding) to the agent: it turns once per lap whatever the
+        shape, and, unlike the heading, it does not spin when the agent
+        jitters in place.
+        """
         if self.mode == TRACK:
             self._turned, self._heading, self._last_ob = 0.0, None, None
             return False
         if self.obstacle != self._last_ob:
             self._turned, self._heading, self._last_ob = 0.0, None, self.obstacle
-        if speed > 1e-9:
-            h = heading / speed
+        ref = point if point is not None and self.mode == FOLLOW else self.p_e
+        if ref is None:
+            return False
+        n = p - ref
+        norm = math.hypot(n[0], n[1])
+        if norm > 1e-9:
+            n = n / norm
             if self._heading is not None:
-                self._turned += _angle(self._heading, h)
-            self._heading = h
+                self._turned += _angle(self._heading, n)
+            self._heading = n
         if abs(self._turned) >= 2 * math.pi:
             self._turned, self._heading = 0.0, None
             return True

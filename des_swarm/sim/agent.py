@@ -59,7 +59,7 @@ from ..comm.messages import (
     encode_shape,
 )
 from ..model import targeting
-from ..model.circumnavigation import TRACK, Circumnavigator
+from ..model.circumnavigation import ROUND, TRACK, Circumnavigator
 from ..model.circumnavigation import Params as NavParams
 from ..model.infomap import OCCUPIED, UNIDENTIFIED, InformationMap, join, newer
 from ..model.recognition import (
@@ -382,11 +382,21 @@ class Agent:
         self.events.append(EventRecord(seconds(self.env.now), self.i, kind, obstacle, detail))
 
     def decide(self) -> None:
-        """Check the recalculation criteria and, if one fires, choose a new target."""
+        """Check the recalculation criteria and, if one fires, choose a new target.
+
+        The out-of-reach checks (:meth:`_blocked`) come first, so that a criterion
+        that fires at every tick (e.g. too_close with nowhere else to go) cannot
+        hide an agent that makes no progress.
+        """
         p = self.p
         neighbours = self.fresh_neighbours()
         if self.target is None:
             self._choose(targeting.START, neighbours)
+            return
+        blocked = self._blocked(seconds(self.env.now))
+        if blocked is not None:
+            self._set_aside()
+            self._choose(blocked, neighbours)
             return
         decision = targeting.check(
             p,
@@ -398,11 +408,6 @@ class Agent:
             self.cfg.recalc,
         )
         if decision.reason is None:
-            blocked = self._blocked(seconds(self.env.now))
-            if blocked is None:
-                return
-            self._set_aside()
-            self._choose(blocked, neighbours)
             return
         if decision.swap_with is not None:
             self._set_target(neighbours[decision.swap_with].target.copy(), decision.reason)
@@ -466,10 +471,17 @@ class Agent:
         self._set_target(new, reason)
 
     def _set_target(self, target: np.ndarray, reason: str) -> None:
+        # The progress clock restarts for a new goal: after a target was set aside, or
+        # for one farther than the too-close radius from the last (a target re-chosen
+        # next to the last one at every tick is the same goal, not progress).
+        near = self.target is not None and float(np.hypot(*(target - self.target))) < (
+            self.cfg.recalc.too_close_factor * self.cfg.sensing.r_s
+        )
+        if not near or reason in ("lap", "unreachable", "stuck"):
+            self._best_d = float(np.hypot(*(self.p - target)))
+            self._best_t = seconds(self.env.now)
         self.target = target
         self.target_since = self.env.now
-        self._best_d = float(np.hypot(*(self.p - target)))
-        self._best_t = seconds(self.env.now)
         self.targets.append(
             TargetRecord(seconds(self.env.now), self.i, reason, float(target[0]), float(target[1]))
         )
@@ -486,12 +498,15 @@ class Agent:
         state, i, nav = self.state, self.i, self.nav
         obstacles = self.world.ident != WALL
         columns = np.flatnonzero(obstacles)
+        leave_clear = self.cfg.circumnavigation.leave_clear
         yield at_phase(self.env, CONTROL)
         while True:
             target = self.target if self.target is not None else self.p
             if nav is not None and len(columns):
                 c = self.sensors.contact
                 k = columns[int(np.argmin(c.distance[i, columns]))]
+                if leave_clear:
+                    nav.path_blocked = nav.mode == ROUND and self._line_occupied(self.p, target)
                 event = nav.step(
                     self.p,
                     self.v,
@@ -510,6 +525,14 @@ class Agent:
             else:
                 state.ref[i] = target
             yield until_next(self.env, period, CONTROL)
+
+    def _line_occupied(self, a: np.ndarray, b: np.ndarray) -> bool:
+        """Whether M_i has an occupied cell on the segment a-b (sampled every half cell)."""
+        grid = self.world.grid
+        n = max(2, int(math.hypot(*(b - a)) / (0.5 * grid.cell)) + 1)
+        t = np.linspace(0.0, 1.0, n)[:, None]
+        r, c = grid.cell_of(a + t * (b - a))
+        return bool((self.map.m[r, c] == OCCUPIED).any())
 
     # -- radio ----------------------------------------------------------------------------------
     def beacons(self):
