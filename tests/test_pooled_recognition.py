@@ -147,3 +147,17 @@ def test_each_full_lap_round_one_obstacle_is_reported_once():
         p = 6.5 * np.array([math.cos(a), math.sin(a)])
         v = np.array([-math.sin(a), math.cos(a)])
         assert off.step(p, v, -3 * p, np.zeros(2), 6.5, 0, k * 0.05) != "lap"
+
+
+def test_a_blocked_line_to_the_target_keeps_the_agent_rounding():
+    def rounding(blocked: bool) -> str | None:
+        nav = Circumnavigator(Params(stall_time=0.0))
+        target = np.array([40.0, 0.0])
+        nav.step(np.array([0.0, -6.5]), np.array([1.0, 0.0]), target, np.zeros(2), 6.5, 0)
+        nav.step(np.array([2.0, -7.5]), np.array([1.0, 0.0]), target, np.zeros(2), 7.8, 0)
+        nav.path_blocked = blocked
+        p3 = np.array([8.0, -8.0])
+        return nav.step(p3, target - p3, target, np.zeros(2), 11.0, 0)
+
+    assert rounding(False) == "leave"  # eq. (23)
+    assert rounding(True) is None  # the map shows the obstacle in the way: keep rounding
