@@ -15,13 +15,28 @@ from des_swarm.model.circumnavigation import (
 )
 
 
+PAPER_ONLY = {
+    "recognition.hull_fill": False,
+    "recognition.arc_fit": False,
+    "recognition.share_boundary": False,
+    "recalc.progress_timeout": 0,
+    "recalc.stuck_window": 0,
+    "circumnavigation.lap_release": False,
+    "circumnavigation.leave_clear": False,
+}
+
+
+@pytest.mark.parametrize("paper_only", [True, False], ids=["paper", "defaults"])
 @pytest.mark.parametrize("seed", [0, 1, 2])
-def test_recognition_identifies_every_cell(seed):
-    r = ds.run(ds.load(overrides={"sim.t_max": 200.0}), seed=seed)
+def test_recognition_identifies_every_cell(seed, paper_only):
+    extra = PAPER_ONLY if paper_only else {}
+    r = ds.run(ds.load(overrides={"sim.t_max": 200.0, **extra}), seed=seed)
     s = r.summary
     assert s["completed"] and s["coverage"] == 1.0
     assert s["fill_precision"] == 1.0 and s["fill_false_cells"] == 0
-    assert s["obstacle_0_recognised_at"] is not None and s["obstacle_1_recognised_at"] is not None
+    if paper_only:  # the paper's recogniser alone recognises both (the hull fill may be first)
+        assert s["obstacle_0_recognised_at"] is not None
+        assert s["obstacle_1_recognised_at"] is not None
     assert s["min_obstacle_distance"] > 2.0 and s["min_agent_distance"] > 6.0
 
 

@@ -105,8 +105,12 @@ def test_dead_radio_does_not_cause_collisions():
 
 def test_delta_and_full_map_policies_give_identical_maps_under_an_ideal_radio():
     """A delta carries exactly what the peer lacks, so with instant, lossless delivery
-    the maps (and so the whole run) are those of sending the full map every time."""
-    base = {"sim.t_max": 20.0, "comm.full_refresh_period": 0.0}
+    the maps (and so the whole run) are those of sending the full map every time.
+
+    The range is made unlimited: at the default 40 m a map message to a peer that has
+    just moved out of range is dropped, which the delta (sent once) does not repair
+    and the full map (sent again) does."""
+    base = {"sim.t_max": 20.0, "comm.full_refresh_period": 0.0, "radio.range": 1000.0}
     runs = {
         policy: ds.run(ds.load(overrides={**base, "comm.map_policy": policy}), seed=2)
         for policy in ("delta", "full")
