@@ -14,7 +14,6 @@ from des_swarm.model.circumnavigation import (
     round_target,
 )
 
-
 PAPER_ONLY = {
     "recognition.hull_fill": False,
     "recognition.arc_fit": False,
