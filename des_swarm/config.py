@@ -267,6 +267,18 @@ class RecognitionConfig:
         "occupy the cells inside the convex hull of an obstacle's sensed boundary points "
         "(own and received); false: the paper",
     )
+    hull_concave_tol: float = _f(
+        0.05,
+        "hull_fill: a boundary point this far (m) inside the hull of the points shows the "
+        "obstacle is not convex: no hull fill for it, ever",
+        *_pos,
+    )
+    hull_max_gap: float = _f(
+        6.0,
+        "hull_fill: fill only when no hull side has a stretch longer than this (m) without a "
+        "sensed point (an open trace, or the mouth of a bay); inf = the convex hull always",
+        *_pos,
+    )
     arc_fit: bool = _f(
         True,
         "recognise a circle from a sensed arc by a least-squares fit, accepted only when "

@@ -48,6 +48,7 @@ __all__ = [
     "Polygon",
     "RecognitionParams",
     "arc_circle",
+    "convex_evidence",
     "hull_cells",
     "circle_cells",
     "circle_from_extrema",
@@ -718,6 +719,40 @@ class BoundaryStore:
     def obstacles(self) -> list[int]:
         """Obstacles with at least one stored point."""
         return sorted(k for k, v in self._points.items() if v)
+
+
+def convex_evidence(points: np.ndarray, concave_tol: float, max_gap: float) -> bool:
+    """Whether the points are consistent with the boundary of one convex obstacle, closed.
+
+    Two tests, oracle-free (not in the paper; ``docs/design.md``): no point lies
+    more than ``concave_tol`` inside the points' convex hull (a point there is
+    on a concave part of the boundary), and every side of the hull is sampled
+    with no stretch longer than ``max_gap`` free of points (a longer stretch
+    is either boundary not yet seen, or a chord across a bay whose inside the
+    hull would wrongly claim).
+    """
+    hull = _convex_hull(points)
+    if len(hull) < 3:
+        return False
+    nxt = np.roll(hull, -1, axis=0)
+    e = nxt - hull
+    length = np.hypot(e[:, 0], e[:, 1])
+    keep = length > 0
+    hull, e, length = hull[keep], e[keep], length[keep]
+    # Signed distance of every point inside each side's line (CCW hull: inside is left).
+    rel = points[:, None, :] - hull[None, :, :]
+    inside = (e[None, :, 0] * rel[..., 1] - e[None, :, 1] * rel[..., 0]) / length[None, :]
+    if float(inside.min(axis=1).max()) > concave_tol:
+        return False
+    if not np.isfinite(max_gap):
+        return True
+    along = (rel * e[None, :, :]).sum(axis=2) / length[None, :]
+    for j in range(len(hull)):
+        on = np.abs(inside[:, j]) <= concave_tol
+        t = np.sort(np.concatenate([[0.0, length[j]], np.clip(along[on, j], 0.0, length[j])]))
+        if float(np.diff(t).max()) > max_gap:
+            return False
+    return True
 
 
 def hull_cells(

@@ -71,6 +71,7 @@ from ..model.recognition import (
     RecognitionParams,
     arc_circle,
     circle_cells,
+    convex_evidence,
     hull_cells,
     polygon_cells,
     polygon_vertex_cells,
@@ -195,6 +196,7 @@ class Agent:
         self._pooled = rc.enabled and (rc.hull_fill or rc.arc_fit or rc.share_boundary)
         self._evaluated: dict[int, int] = {}
         self._hull_logged: set[int] = set()
+        self._concave: set[int] = set()  # obstacles shown not convex: no hull fill
         # Targets set aside (unreachable, stuck, lapped): (point, until when in s).
         self.aside: list[tuple[np.ndarray, float]] = []
         self._best_d = math.inf  # closest the agent has come to its target (m) ...
@@ -349,6 +351,8 @@ class Agent:
         """Mark the inside of recognised obstacle ``k`` occupied; returns the cells newly marked."""
         grid = self.world.grid
         shape = self.shapes[k]
+        if not isinstance(shape, Circle) and self._shown_concave(k):
+            return 0  # the pooled boundary shows a concave part: a convex fill would be wrong
         if isinstance(shape, Circle):
             mask = circle_cells(grid.xc, grid.yc, shape, margin=shape.tol)
         elif self.cfg.recognition.polygon_fill == "vertices" or shared:
@@ -368,7 +372,9 @@ class Agent:
         Not in the paper (``docs/design.md``): ``recognition.arc_fit`` recognises
         a circle from a tight fit to a sensed arc; ``recognition.hull_fill``
         occupies the cells inside the convex hull of the points, which lies
-        inside the (convex) obstacle.
+        inside the obstacle when the points show it convex and closed
+        (:func:`convex_evidence`); an obstacle with a point inside the hull never
+        gets a hull fill.
         """
         rc = self.cfg.recognition
         grid = self.world.grid
@@ -388,10 +394,29 @@ class Agent:
                     if rc.share_shapes:
                         self.radio.send(SHAPE, encode_shape(k, circle))
             if rc.hull_fill and not isinstance(self.shapes.get(k), Circle):
+                if self._shown_concave(k):
+                    continue  # a point inside the hull: never a hull fill
+                if not convex_evidence(pts, rc.hull_concave_tol, rc.hull_max_gap):
+                    continue  # not closed yet
                 cells = self._mark(hull_cells(grid.xc, grid.yc, pts))
                 if cells and k not in self._hull_logged:
                     self._hull_logged.add(k)
                     self._event("hull_fill", k, f"{cells} cells")
+
+    def _shown_concave(self, k: int) -> bool:
+        """Whether the pooled boundary points of obstacle ``k`` show it is not convex."""
+        if k in self._concave:
+            return True
+        if not self._pooled or self.boundary is None:
+            return False
+        pts = self.boundary.points(k)
+        if len(pts) >= 3 and not convex_evidence(
+            pts, self.cfg.recognition.hull_concave_tol, math.inf
+        ):
+            self._concave.add(k)
+            self._event("not_convex", k, "boundary point inside the hull")
+            return True
+        return False
 
     def _mark(self, mask: np.ndarray) -> int:
         """Occupy the cells of ``mask`` that this agent proved inside an obstacle."""
