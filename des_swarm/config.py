@@ -800,6 +800,20 @@ def parse_overrides(items: list[str]) -> dict[str, Any]:
     return out
 
 
+EXTENSIONS_OFF: dict[str, Any] = {
+    "recognition.hull_fill": False,
+    "recognition.arc_fit": False,
+    "recognition.share_boundary": False,
+    "recalc.progress_timeout": 0,
+    "recalc.stuck_window": 0,
+    "circumnavigation.lap_release": False,
+    "circumnavigation.leave_clear": False,
+}
+"""Overrides that switch off every mechanism added so that exploration always finishes
+(pooled boundaries, hull fill, arc fit, set-aside targets, stuck detector, lap release,
+clear leave; docs/design.md), leaving the paper's scheme with its documented deviations."""
+
+
 def read_toml(path: str | Path, what: str) -> dict[str, Any]:
     """Parse a TOML file; a missing file or bad TOML is a ConfigError naming the ``what`` file."""
     p = Path(path)

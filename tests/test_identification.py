@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 import des_swarm as ds
+from des_swarm.config import EXTENSIONS_OFF
 from des_swarm.model.circumnavigation import (
     FOLLOW,
     ROUND,
@@ -14,21 +15,11 @@ from des_swarm.model.circumnavigation import (
     round_target,
 )
 
-PAPER_ONLY = {
-    "recognition.hull_fill": False,
-    "recognition.arc_fit": False,
-    "recognition.share_boundary": False,
-    "recalc.progress_timeout": 0,
-    "recalc.stuck_window": 0,
-    "circumnavigation.lap_release": False,
-    "circumnavigation.leave_clear": False,
-}
-
 
 @pytest.mark.parametrize("paper_only", [True, False], ids=["paper", "defaults"])
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_recognition_identifies_every_cell(seed, paper_only):
-    extra = PAPER_ONLY if paper_only else {}
+    extra = EXTENSIONS_OFF if paper_only else {}
     r = ds.run(ds.load(overrides={"sim.t_max": 200.0, **extra}), seed=seed)
     s = r.summary
     assert s["completed"] and s["coverage"] == 1.0

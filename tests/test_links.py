@@ -12,7 +12,14 @@ from des_swarm.clock import ticks
 from des_swarm.comm.links import Bernoulli, GilbertElliott, LogDistance, make_link
 from des_swarm.comm.messages import decode_map, encode_map, encode_map_packets
 from des_swarm.comm.radio import BLOCKED, DELIVERED, LOST, Channel
-from des_swarm.config import ConfigError, ObstacleSpec, RadioConfig, WorldConfig, from_dict
+from des_swarm.config import (
+    EXTENSIONS_OFF,
+    ConfigError,
+    ObstacleSpec,
+    RadioConfig,
+    WorldConfig,
+    from_dict,
+)
 from des_swarm.model.infomap import IDENTIFIED, OCCUPIED, InformationMap, join
 from des_swarm.model.world import World
 
@@ -324,23 +331,12 @@ def test_new_radio_keys_are_checked():
     assert from_dict(tomllib.loads(ds.load().to_toml())).radio.mtu == math.inf
 
 
-PAPER_ONLY = {
-    "recognition.hull_fill": False,
-    "recognition.arc_fit": False,
-    "recognition.share_boundary": False,
-    "recalc.progress_timeout": 0,
-    "recalc.stuck_window": 0,
-    "circumnavigation.lap_release": False,
-    "circumnavigation.leave_clear": False,
-}
-
-
 def test_defaults_are_unchanged():
     """Golden values recorded before the richer link models existed (ideal radio).
 
     With the paper's mechanisms: the exploration switches of docs/design.md, added
     later, are off (they add boundary messages and change the paths)."""
-    r = ds.run(ds.load(overrides={"sim.t_max": 20, **PAPER_ONLY}), seed=1)
+    r = ds.run(ds.load(overrides={"sim.t_max": 20, **EXTENSIONS_OFF}), seed=1)
     s = r.summary
     assert s["coverage"] == 0.7913
     assert s["messages_sent"] == 793
