@@ -12,16 +12,19 @@ prints them as the reference table that the README shows.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import tomllib
 import types
 import typing
+import warnings
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import tomli_w
 
 
@@ -29,19 +32,116 @@ class ConfigError(ValueError):
     """A configuration value was refused; the message names key, value and what is allowed."""
 
 
-def _f(default: Any, doc: str, check: Callable[[Any], bool] | None = None, allowed: str = ""):
-    """A config field with a doc line and an optional range check."""
-    return field(default=default, metadata={"doc": doc, "check": check, "allowed": allowed})
+TICK = 1e-6
+"""The clock's resolution (s): simulated time is kept in integer microseconds (clock.py)."""
+
+MAX_DURATION = 1e9
+"""Longest duration a key may hold (s): 1e15 ticks, still exact in a float (< 2**53)."""
+
+MAX_MAGNITUDE = 1e15
+"""Largest magnitude of any finite number in a scenario (m, bit/s, gains, ...)."""
+
+MAX_AGENTS = 10_000
+"""Largest team; each agent keeps its own map, so the memory bound below applies too."""
+
+MAX_CELLS = 2**24
+"""Largest map (cells): 16.8 M cells, e.g. 4096 x 4096."""
+
+MAX_AGENT_CELLS = 2**28
+"""Largest ``cells x agents.count``: every agent holds an int8 map and a bool fill mask,
+so this bounds the team's maps near 0.5 GiB."""
+
+
+def _f(
+    default: Any,
+    doc: str,
+    check: Callable[[Any], bool] | None = None,
+    allowed: str = "",
+    *,
+    inf: bool = False,
+):
+    """A config field with a doc line, an optional range check and whether inf is meaningful.
+
+    Every number must be finite and of magnitude <= :data:`MAX_MAGNITUDE` unless
+    ``inf`` is set (then ``inf`` itself is also accepted, e.g. an unlimited bandwidth).
+    """
+    return field(
+        default=default, metadata={"doc": doc, "check": check, "allowed": allowed, "inf": inf}
+    )
+
+
+def _is_tick_multiple(x: float) -> bool:
+    """Whether ``x`` seconds is a whole number of ticks (to float precision)."""
+    n = x / TICK
+    return abs(n - round(n)) <= max(1e-3, 4 * math.ulp(n))
+
+
+def duration_ok(x: float, zero: bool = False, exact: bool = False) -> bool:
+    """A duration the clock can schedule: in [1 µs, 1e9 s]; it is rounded to whole µs.
+
+    ``zero``: 0 is also accepted (the key's "off" value). ``exact``: the value must
+    be a whole number of microseconds already (``sim.dt``, whose float value the
+    integrator uses, must equal the step the clock schedules).
+    """
+    if zero and x == 0:
+        return True
+    if not TICK <= x <= MAX_DURATION:
+        return False
+    return _is_tick_multiple(x) if exact else True
+
+
+_DURATION = f"a duration in [1e-06, {MAX_DURATION:g}] s (the clock's tick is 1 µs)"
+
+
+def _dur(default: float, doc: str, zero: bool = False, exact: bool = False):
+    """A duration field: at least one tick of the clock, optionally 0 = off."""
+    return _f(
+        default,
+        doc,
+        lambda x: duration_ok(x, zero=zero, exact=exact),
+        ("0 or " if zero else "")
+        + (
+            _DURATION.replace("a duration", "a whole number of microseconds")
+            if exact
+            else _DURATION
+        ),
+    )
 
 
 _pos = (lambda x: x > 0, "a number > 0")
 _nonneg = (lambda x: x >= 0, "a number >= 0")
 _unit = (lambda x: 0 <= x <= 1, "a number in [0, 1]")
 _open_unit = (lambda x: 0 < x < 1, "a number in (0, 1)")
+_length = (lambda x: 1e-6 <= x, "a length >= 1e-06 m")
+_eps = (lambda x: 1e-6 <= x < 1, "a number in [1e-06, 1)")
+_bump = (lambda x: 0 < x <= 0.999, "a number in (0, 0.999]")
+
+
+_READY = False
+
+
+class _Section:
+    """Base of the config sections: ``__post_init__`` coerces and checks every field.
+
+    The same metadata drives the TOML loader, so ``RadioConfig(loss=5.0)`` from Python
+    raises the :class:`ConfigError` that ``--set radio.loss=5`` gives on the command line.
+    """
+
+    def __post_init__(self) -> None:
+        if not _READY:  # the module's own constants, built while it is imported
+            return
+        prefix = _SECTION_NAMES.get(type(self), type(self).__name__)
+        hints = _hints(type(self))
+        for f in dataclasses.fields(self):  # type: ignore[arg-type]
+            value = getattr(self, f.name)
+            key = f"{prefix}.{f.name}"
+            new = _check_field(hints[f.name], f.metadata, value, key)
+            if new is not value:
+                object.__setattr__(self, f.name, new)
 
 
 @dataclass(frozen=True)
-class ObstacleSpec:
+class ObstacleSpec(_Section):
     """One obstacle: ``kind = "circle"`` with center and radius, or ``"polygon"`` with vertices."""
 
     kind: str
@@ -62,7 +162,7 @@ sense their insides (inradius > r_s - d_o), as in Fig. 6."""
 
 
 @dataclass(frozen=True)
-class WorldConfig:
+class WorldConfig(_Section):
     """The exploration area (EA) and its obstacles (paper Sec. 5)."""
 
     x_range: tuple[float, float] = _f((-50.0, 50.0), "EA extent in x (m)")
@@ -77,10 +177,15 @@ class WorldConfig:
 
 
 @dataclass(frozen=True)
-class AgentsConfig:
+class AgentsConfig(_Section):
     """The team (paper Sec. 5: n = 3, random start, zero velocity)."""
 
-    count: int = _f(3, "number of agents n", lambda x: x >= 1, "an integer >= 1")
+    count: int = _f(
+        3,
+        "number of agents n",
+        lambda x: 1 <= x <= MAX_AGENTS,
+        f"an integer in [1, {MAX_AGENTS}]",
+    )
     start: tuple[tuple[float, float], ...] | None = _f(
         None, "explicit start positions [[x, y], ...] (default: random in free space)"
     )
@@ -89,7 +194,7 @@ class AgentsConfig:
 
 
 @dataclass(frozen=True)
-class SimConfig:
+class SimConfig(_Section):
     """Time keeping and stopping."""
 
     seed: int = _f(
@@ -98,18 +203,26 @@ class SimConfig:
         lambda x: x >= 0,
         "an integer >= 0",
     )
-    dt: float = _f(0.01, "physics step (s)", *_pos)
-    t_max: float = _f(120.0, "end of the run (s) if the map is not complete before", *_pos)
-    control_period: float = _f(0.01, "controller period (s); must be a multiple of dt", *_pos)
+    dt: float = _dur(
+        0.01,
+        "physics step (s), whole microseconds; below the stability bound of the gains "
+        "(docs/design.md)",
+        exact=True,
+    )
+    t_max: float = _dur(120.0, "end of the run (s) if the map is not complete before")
+    control_period: float = _dur(0.01, "controller period (s); must be a multiple of dt")
     stop_at_full: bool = _f(True, "stop once every cell is identified or occupied")
+    allow_unstable: bool = _f(
+        False, "accept a dt beyond the integrator's stability bound (with a warning)"
+    )
 
 
 @dataclass(frozen=True)
-class SensingConfig:
+class SensingConfig(_Section):
     """Range sensing and the information map (Sec. 4.2)."""
 
     r_s: float = _f(10.0, "sensing range r_s (m), Table 1", *_pos)
-    period: float = _f(0.05, "sensing-loop period (s): map update, recognition, criteria", *_pos)
+    period: float = _dur(0.05, "sensing-loop period (s): map update, recognition, criteria")
     neighbour_range: float = _f(
         12.0,
         "range at which an agent measures neighbours for collision avoidance (m); "
@@ -119,16 +232,16 @@ class SensingConfig:
 
 
 @dataclass(frozen=True)
-class ControlConfig:
+class ControlConfig(_Section):
     """Potential-field control, eqs. 9-13 and Table 1."""
 
-    d_a: float = _f(12.0, "safe inter-agent distance d_a (m)", *_pos)
-    d_o: float = _f(6.0, "safe obstacle distance d_o (m)", *_pos)
-    h_alpha: float = _f(0.2, "bump parameter h_alpha of eq. 11", *_open_unit)
-    h_beta: float = _f(0.9, "bump parameter h_beta of eqs. 10, 12", *_open_unit)
-    epsilon: float = _f(0.08, "sigma-norm parameter epsilon (eq. 3)", *_open_unit)
+    d_a: float = _f(12.0, "safe inter-agent distance d_a (m)", *_length)
+    d_o: float = _f(6.0, "safe obstacle distance d_o (m)", *_length)
+    h_alpha: float = _f(0.2, "bump parameter h_alpha of eq. 11", *_bump)
+    h_beta: float = _f(0.9, "bump parameter h_beta of eqs. 10, 12", *_bump)
+    epsilon: float = _f(0.08, "sigma-norm parameter epsilon (eq. 3)", *_eps)
     adjacency_range: float = _f(
-        12.0, "r of eq. 5 (m): range of the velocity-consensus weight a_ij; default d_a", *_pos
+        12.0, "r of eq. 5 (m): range of the velocity-consensus weight a_ij; default d_a", *_length
     )
     c1_alpha: float = _f(60.0, "c_1^alpha", *_pos)
     c1_beta: float = _f(60.0, "c_1^beta", *_pos)
@@ -140,7 +253,7 @@ class ControlConfig:
 
 
 @dataclass(frozen=True)
-class TargetingConfig:
+class TargetingConfig(_Section):
     """Anti-flocking target selection, eqs. 14-16."""
 
     kappa1: float = _f(0.04, "kappa_1 of eq. 15", *_nonneg)
@@ -149,7 +262,7 @@ class TargetingConfig:
 
 
 @dataclass(frozen=True)
-class RecalcConfig:
+class RecalcConfig(_Section):
     """When an agent abandons its target (Ganganath et al. 2016, see NOTES.md)."""
 
     in_range: bool = _f(True, "recalculate when the target is within in_range_factor * r_s")
@@ -160,16 +273,16 @@ class RecalcConfig:
         1.0, "multiple of r_s for too_close (also the excluded disc)", *_nonneg
     )
     crossed: bool = _f(True, "swap targets with a neighbour when each is closer to the other's")
-    period: float = _f(
-        0.0, "periodic fallback (s): recalculate at least this often; 0 = off", *_nonneg
+    period: float = _dur(
+        0.0, "periodic fallback (s): recalculate at least this often; 0 = off", zero=True
     )
-    neighbour_timeout: float = _f(
-        1.0, "a neighbour report older than this (s) is ignored by targeting", *_pos
+    neighbour_timeout: float = _dur(
+        1.0, "a neighbour report older than this (s) is ignored by targeting"
     )
 
 
 @dataclass(frozen=True)
-class CircumnavigationConfig:
+class CircumnavigationConfig(_Section):
     """Tangential circumnavigation, Sec. 4.4 and Table 1."""
 
     enabled: bool = _f(True, "follow obstacle surfaces within d_tan (eqs. 19-23)")
@@ -191,7 +304,7 @@ class CircumnavigationConfig:
 
 
 @dataclass(frozen=True)
-class RecognitionConfig:
+class RecognitionConfig(_Section):
     """Obstacle recognition, Sec. 4.3 and Appendix A."""
 
     enabled: bool = _f(True, "recognise circles and polygons and fill their insides (Sec. 4.3)")
@@ -224,12 +337,13 @@ class RecognitionConfig:
         math.inf,
         "a jump of the closest point longer than this (m) marks a non-convex obstacle",
         *_pos,
+        inf=True,
     )
     share_shapes: bool = _f(False, "also broadcast a recognised shape as a compact 'shape' message")
 
 
 @dataclass(frozen=True)
-class RadioConfig:
+class RadioConfig(_Section):
     """The radio every agent carries; the paper's ideal exchange within r_c is the default.
 
     Loss models (``loss_model``, :mod:`des_swarm.comm.links`): ``bernoulli`` uses
@@ -240,8 +354,8 @@ class RadioConfig:
     """
 
     range: float = _f(40.0, "communication range r_c (m); 0 = no communication", *_nonneg)
-    bandwidth: float = _f(math.inf, "bit rate (bit/s); inf = instantaneous", *_pos)
-    latency: float = _f(0.0, "propagation and processing delay per message (s)", *_nonneg)
+    bandwidth: float = _f(math.inf, "bit rate (bit/s); inf = instantaneous", *_pos, inf=True)
+    latency: float = _dur(0.0, "propagation and processing delay per message (s)", zero=True)
     loss: float = _f(
         0.0, "probability that a receiver loses a message (loss_model 'bernoulli')", *_unit
     )
@@ -298,9 +412,11 @@ class RadioConfig:
         "largest message on the air (bytes, header included); larger map messages are "
         "split into row bands; inf = no splitting",
         *_pos,
+        inf=True,
     )
 
     def __post_init__(self) -> None:
+        super().__post_init__()
         if not self.mtu > self.header_bytes:
             raise ConfigError(
                 f"radio.mtu = {self.mtu:g} leaves no room for a payload after "
@@ -309,21 +425,19 @@ class RadioConfig:
 
 
 @dataclass(frozen=True)
-class CommConfig:
+class CommConfig(_Section):
     """What travels over the radio and how often."""
 
-    beacon_period: float = _f(0.1, "period of position/target beacons (s)", *_pos)
-    map_period: float = _f(0.2, "period of map-merge messages to each neighbour (s)", *_pos)
+    beacon_period: float = _dur(0.1, "period of position/target beacons (s)")
+    map_period: float = _dur(0.2, "period of map-merge messages to each neighbour (s)")
     map_policy: str = _f(
         "delta",
         "'delta': cells new to that peer; 'full': the whole map",
         lambda x: x in ("delta", "full"),
         "'delta' or 'full'",
     )
-    full_refresh_period: float = _f(
-        5.0,
-        "with 'delta', resend the whole map to each peer this often (s); 0 = never",
-        *_nonneg,
+    full_refresh_period: float = _dur(
+        5.0, "with 'delta', resend the whole map to each peer this often (s); 0 = never", zero=True
     )
     relay: bool = _f(
         True,
@@ -333,35 +447,36 @@ class CommConfig:
 
 
 @dataclass(frozen=True)
-class MetricsConfig:
+class MetricsConfig(_Section):
     """What is recorded."""
 
-    period: float = _f(
-        0.1, "time-series sampling period (s); resolution of time_to_coverage", *_pos
-    )
+    period: float = _dur(0.1, "time-series sampling period (s); resolution of time_to_coverage")
     log_messages: bool = _f(True, "record every message in messages.csv")
     snapshots: tuple[float, ...] = _f(
         (), "times (s) at which the team map is kept for snapshots.png (Fig. 7 style)"
     )
-    replay_period: float = _f(
-        0.0, "sampling period (s) of replay.npz for des-swarm animate; 0 = off", *_nonneg
+    replay_period: float = _dur(
+        0.0, "sampling period (s) of replay.npz for des-swarm animate; 0 = off", zero=True
     )
 
 
 @dataclass(frozen=True)
-class FaultsConfig:
+class FaultsConfig(_Section):
     """Scheduled degradation (:mod:`des_swarm.comm.faults`); all empty by default."""
 
     blackouts: tuple[tuple[float, float], ...] = _f(
-        (), "[[t_start, t_end], ...] (s): every radio is off for t_start <= t < t_end"
+        (),
+        "[[t_start, t_end], ...] (s): every radio is off for t_start <= t < t_end (inf: for good)",
+        inf=True,
     )
     radio_failures: tuple[tuple[int, float], ...] = _f(
-        (), "[[agent, t], ...]: that agent's radio dies at t (s) and never comes back"
+        (), "[[agent, t], ...]: that agent's radio dies at t (s) and never comes back", inf=True
     )
     agent_failures: tuple[tuple[int, float], ...] = _f(
         (),
         "[[agent, t], ...]: the agent stops at t (s): processes end, radio dies, it holds "
         "position as an obstacle",
+        inf=True,
     )
 
 
@@ -369,10 +484,10 @@ def _check_faults(cfg: Config) -> None:
     """Agent indices exist, times are >= 0, windows are non-empty, each agent listed once."""
     n = cfg.agents.count
     for i, (t0, t1) in enumerate(cfg.faults.blackouts):
-        if not 0 <= t0 < t1:
+        if not (0 <= t0 < t1 and _time_ok(t0) and (t1 == math.inf or _time_ok(t1))):
             raise ConfigError(
-                f"faults.blackouts[{i}] = [{t0:g}, {t1:g}] is not a window; "
-                "allowed: [t_start, t_end] with 0 <= t_start < t_end"
+                f"faults.blackouts[{i}] = [{t0:g}, {t1:g}] is not a window; allowed: "
+                f"[t_start, t_end] with 0 <= t_start < t_end <= {MAX_DURATION:g} s (or t_end = inf)"
             )
     for name in ("radio_failures", "agent_failures"):
         seen: set[int] = set()
@@ -383,14 +498,22 @@ def _check_faults(cfg: Config) -> None:
                     f"{key} = [{agent}, {t:g}] names agent {agent}; allowed: an agent "
                     f"index 0 .. {n - 1} (agents.count = {n})"
                 )
-            if not t >= 0:
-                raise ConfigError(f"{key} = [{agent}, {t:g}] has t < 0; allowed: t >= 0 (s)")
+            if not (t >= 0 and (t == math.inf or _time_ok(t))):
+                raise ConfigError(
+                    f"{key} = [{agent}, {t:g}] has an invalid t; allowed: 0 <= t <= "
+                    f"{MAX_DURATION:g} (s), or inf (never)"
+                )
             if agent in seen:
                 raise ConfigError(
                     f"{key} = [{agent}, {t:g}] lists agent {agent} again; allowed: each agent "
                     "at most once"
                 )
             seen.add(agent)
+
+
+def _time_ok(t: float) -> bool:
+    """An instant the clock can hold: in [0, MAX_DURATION]."""
+    return 0 <= t <= MAX_DURATION
 
 
 @dataclass(frozen=True)
@@ -412,6 +535,13 @@ class Config:
     faults: FaultsConfig = field(default_factory=FaultsConfig)
 
     def __post_init__(self) -> None:
+        hints = _hints(Config)
+        for f in dataclasses.fields(self):
+            if not isinstance(getattr(self, f.name), hints[f.name]):
+                raise ConfigError(
+                    f"{f.name} = {getattr(self, f.name)!r} has the wrong type; "
+                    f"allowed: a {hints[f.name].__name__}"
+                )
         _check_cross_fields(self)
 
     # -- conversions -----------------------------------------------------------------
@@ -455,6 +585,9 @@ def _set_dotted(data: dict[str, Any], key: str, value: Any) -> None:
 
 
 _SECTIONS = {f.name: f.type for f in dataclasses.fields(Config)}
+_SECTION_NAMES: dict[type, str] = {
+    typing.get_type_hints(Config)[name]: name for name in _SECTIONS
+} | {ObstacleSpec: "world.obstacles[]"}
 
 
 # -- loading and validation ---------------------------------------------------------
@@ -465,10 +598,15 @@ def from_dict(data: Mapping[str, Any]) -> Config:
     return _build(Config, data, "")
 
 
+@functools.cache
+def _hints(cls: type) -> dict[str, Any]:
+    return typing.get_type_hints(cls)
+
+
 def _build(cls: type, data: Any, path: str) -> Any:
     if not isinstance(data, Mapping):
         raise ConfigError(f"'{path or 'scenario'}' must be a table, got {data!r}")
-    hints = typing.get_type_hints(cls)
+    hints = _hints(cls)
     fields = {f.name: f for f in dataclasses.fields(cls)}
     unknown = [k for k in data if k not in fields]
     if unknown:
@@ -477,11 +615,7 @@ def _build(cls: type, data: Any, path: str) -> Any:
     kwargs = {}
     for name, value in data.items():
         key = f"{path}.{name}" if path else name
-        kwargs[name] = _coerce(hints[name], value, key)
-        meta = fields[name].metadata
-        check = meta.get("check")
-        if check is not None and kwargs[name] is not None and not check(kwargs[name]):
-            raise ConfigError(f"{key} = {value!r} is out of range; allowed: {meta['allowed']}")
+        kwargs[name] = _check_field(hints[name], fields[name].metadata, value, key)
     try:
         return cls(**kwargs)
     except ConfigError:
@@ -490,14 +624,27 @@ def _build(cls: type, data: Any, path: str) -> Any:
         raise ConfigError(f"'{path}': {exc}") from exc
 
 
-def _coerce(tp: Any, value: Any, key: str) -> Any:
+def _check_field(tp: Any, meta: Mapping[str, Any], value: Any, key: str) -> Any:
+    """Coerce ``value`` to the field's type and apply its range check; the one validator.
+
+    Used by the loader (with the dotted key of the file) and by every section's
+    ``__post_init__`` (built from Python), so both refuse the same values.
+    """
+    value = _coerce(tp, value, key, bool(meta.get("inf")), meta.get("allowed", ""))
+    check = meta.get("check")
+    if check is not None and value is not None and not check(value):
+        raise ConfigError(f"{key} = {_val(value)} is out of range; allowed: {meta['allowed']}")
+    return value
+
+
+def _coerce(tp: Any, value: Any, key: str, inf: bool = False, allowed: str = "") -> Any:
     origin = typing.get_origin(tp)
     args = typing.get_args(tp)
     if origin in (types.UnionType, typing.Union):
         if value is None:
             return None
         inner = [a for a in args if a is not type(None)]
-        return _coerce(inner[0], value, key)
+        return _coerce(inner[0], value, key, inf, allowed)
     if tp is bool:
         if not isinstance(value, bool):
             raise ConfigError(f"{key} = {value!r} has the wrong type; allowed: true or false")
@@ -505,15 +652,29 @@ def _coerce(tp: Any, value: Any, key: str) -> Any:
     if tp is int:
         if isinstance(value, bool) or not isinstance(value, int):
             raise ConfigError(f"{key} = {value!r} has the wrong type; allowed: an integer")
+        if abs(value) > 2**63 - 1:
+            raise ConfigError(f"{key} = {value} is out of range; allowed: a 64-bit integer")
         return value
     if tp is float:
         if isinstance(value, str) and value.lower() in ("inf", "infinity"):
-            return math.inf
+            value = math.inf
         if isinstance(value, bool) or not isinstance(value, int | float):
             raise ConfigError(f"{key} = {value!r} has the wrong type; allowed: a number")
+        if isinstance(value, int) and abs(value) > MAX_MAGNITUDE:
+            value = math.copysign(math.inf, value)  # reported as out of range just below
+        value = float(value)
         if math.isnan(value):
             raise ConfigError(f"{key} = nan is not allowed; allowed: a number")
-        return float(value)
+        if inf and value == math.inf:
+            return value
+        if not abs(value) <= MAX_MAGNITUDE:
+            more = " or inf" if inf else ""
+            finite = f"a finite number of magnitude <= {MAX_MAGNITUDE:g}{more}"
+            raise ConfigError(
+                f"{key} = {_val(value)} is out of range; allowed: "
+                + (f"{allowed} (finite)" if allowed else finite)
+            )
+        return value
     if tp is str:
         if not isinstance(value, str):
             raise ConfigError(f"{key} = {value!r} has the wrong type; allowed: a string")
@@ -522,13 +683,16 @@ def _coerce(tp: Any, value: Any, key: str) -> Any:
         if not isinstance(value, list | tuple):
             raise ConfigError(f"{key} = {value!r} has the wrong type; allowed: a list")
         if len(args) == 2 and args[1] is Ellipsis:
-            return tuple(_coerce(args[0], v, f"{key}[{i}]") for i, v in enumerate(value))
+            return tuple(_coerce(args[0], v, f"{key}[{i}]", inf) for i, v in enumerate(value))
         if len(value) != len(args):
             raise ConfigError(f"{key} = {value!r} must have {len(args)} elements")
         return tuple(
-            _coerce(a, v, f"{key}[{i}]") for i, (a, v) in enumerate(zip(args, value, strict=True))
+            _coerce(a, v, f"{key}[{i}]", inf)
+            for i, (a, v) in enumerate(zip(args, value, strict=True))
         )
     if dataclasses.is_dataclass(tp):
+        if isinstance(value, tp):
+            return value
         return _build(tp, value, key)
     raise ConfigError(f"{key}: unsupported type {tp}")  # pragma: no cover
 
@@ -540,26 +704,167 @@ def _check_cross_fields(cfg: Config) -> None:
             raise ConfigError(
                 f"{name} = [{lo}, {hi}] is empty; allowed: [low, high] with low < high"
             )
+    _check_grid(cfg)
     for i, ob in enumerate(w.obstacles):
         _check_obstacle(ob, f"world.obstacles[{i}]", w)
-    steps = cfg.sim.control_period / cfg.sim.dt
-    if abs(steps - round(steps)) > 1e-9 or round(steps) < 1:
-        raise ConfigError(
-            f"sim.control_period = {cfg.sim.control_period} is not a multiple of sim.dt = "
-            f"{cfg.sim.dt}; allowed: k * dt with k >= 1"
-        )
+    _check_times(cfg)
     cn = cfg.circumnavigation
     if cn.enabled and not cfg.control.d_o < cn.d_tan < cfg.sensing.r_s:
         raise ConfigError(
             f"circumnavigation.d_tan = {cn.d_tan} must lie between control.d_o = "
             f"{cfg.control.d_o} and sensing.r_s = {cfg.sensing.r_s} (Sec. 4.4: r_s > d_tan > d_o)"
         )
-    if cfg.agents.start is not None and len(cfg.agents.start) != cfg.agents.count:
-        raise ConfigError(
-            f"agents.start has {len(cfg.agents.start)} positions but agents.count = "
-            f"{cfg.agents.count}; allowed: one [x, y] per agent"
-        )
+    _check_starts(cfg)
     _check_faults(cfg)
+
+
+def _ticks(seconds: float) -> int:
+    return round(seconds / TICK)
+
+
+def _check_grid(cfg: Config) -> None:
+    """The map tiles the area and fits the cell and memory bounds (before anything is allocated)."""
+    w = cfg.world
+    spans = (w.x_range[1] - w.x_range[0], w.y_range[1] - w.y_range[0])
+    cells = [s / w.cell_size for s in spans]
+    if not all(c <= MAX_CELLS for c in cells) or cells[0] * cells[1] > MAX_CELLS:
+        raise ConfigError(
+            f"world.cell_size = {_val(w.cell_size)} gives {cells[0]:.3g} x {cells[1]:.3g} cells; "
+            f"allowed: at most {MAX_CELLS:,} cells (world.x_range x world.y_range / cell_size^2)"
+        )
+    n = [round(c) for c in cells]
+    if min(n) < 1 or any(abs(k * w.cell_size - s) > 1e-9 for k, s in zip(n, spans, strict=True)):
+        raise ConfigError(
+            f"world.cell_size = {_val(w.cell_size)} does not divide the area "
+            f"{spans[0]:g} x {spans[1]:g}; allowed: a size that tiles the area"
+        )
+    count = cfg.agents.count
+    if n[0] * n[1] * count > MAX_AGENT_CELLS:
+        raise ConfigError(
+            f"agents.count = {count} with {n[0] * n[1]:,} map cells would hold "
+            f"{n[0] * n[1] * count:,} cells of agent maps; allowed: agents.count x cells <= "
+            f"{MAX_AGENT_CELLS:,} (fewer agents or a larger world.cell_size)"
+        )
+
+
+def stability_bound(c: ControlConfig) -> float:
+    """Largest stable ``sim.dt`` (s) of the semi-implicit Euler step for the gains of eqs. 9-13.
+
+    One agent's motion along one axis, linearised, is ``x'' = -K x - C x'`` with the
+    stiffest and most damped combination the laws can produce at once: the tracking law
+    (eq. 13), one neighbour (eq. 9, counted twice, as both agents move) and one obstacle
+    point (eq. 10). Semi-implicit Euler (``v += a dt; x += v dt``) is stable for that system
+    iff ``K dt^2 / 2 + C dt < 2``, i.e. ``dt < 4 / (C + sqrt(C^2 + 4 K))``. The derivation is
+    in docs/design.md ("Input bounds and failure handling").
+    """
+    c2 = {
+        name: getattr(c, f"c2_{name}")
+        if getattr(c, f"c2_{name}") is not None
+        else 2 * math.sqrt(getattr(c, f"c1_{name}"))
+        for name in ("alpha", "beta", "gamma")
+    }
+    k_alpha = c.c1_alpha * _repulsion_stiffness(c.d_a, c.h_alpha, c.epsilon)
+    k_beta = c.c1_beta * _repulsion_stiffness(c.d_o, c.h_beta, c.epsilon)
+    stiff = c.c1_gamma + 2 * k_alpha + k_beta
+    damp = c2["gamma"] + 2 * c2["alpha"] + c2["beta"]
+    return 4.0 / (damp + math.sqrt(damp * damp + 4.0 * stiff))
+
+
+def _repulsion_stiffness(d: float, h: float, eps: float) -> float:
+    """Stiffness of a repulsion: max over r in (0, d] of |d/dr [phi sigma_eps]| (eqs. 3, 4, 11).
+
+    The force of eq. 9 (or 10) along the line to the neighbour (or obstacle point) at
+    distance r is ``c_1 phi(||r||_sigma) r / sqrt(1 + eps r^2)``; its slope, sampled
+    finely (the functions are smooth but for the bump's knee), is the stiffness.
+    """
+    r = np.linspace(0.0, d, 4097)
+    zs = (np.sqrt(1.0 + eps * r * r) - 1.0) / eps
+    ds = (math.sqrt(1.0 + eps * d * d) - 1.0) / eps
+    x = zs / ds
+    bump = np.where(
+        x < h, 1.0, 0.5 * (1.0 + np.cos(np.pi * np.clip((x - h) / (1.0 - h), 0.0, 1.0)))
+    )
+    s = zs - ds
+    force = bump * (s / np.sqrt(1.0 + s * s) - 1.0) * r / np.sqrt(1.0 + eps * r * r)
+    return float(np.max(np.abs(np.diff(force) / np.diff(r))))
+
+
+class UnstableStepWarning(UserWarning):
+    """``sim.dt`` exceeds the stability bound and ``sim.allow_unstable`` lets it through."""
+
+
+def _check_times(cfg: Config) -> None:
+    """Durations fit together: control_period = k dt, loops no faster than dt, dt stable."""
+    sim = cfg.sim
+    dt = _ticks(sim.dt)
+    if _ticks(sim.control_period) % dt:
+        raise ConfigError(
+            f"sim.control_period = {_val(sim.control_period)} is not a multiple of sim.dt = "
+            f"{_val(sim.dt)}; allowed: k * dt with k >= 1"
+        )
+    bound = stability_bound(cfg.control)
+    if sim.dt >= bound:
+        text = (
+            f"sim.dt = {_val(sim.dt)} is beyond the stability bound {bound:.4g} s of the "
+            "semi-implicit Euler step for these control gains"
+        )
+        if not sim.allow_unstable:
+            raise ConfigError(
+                f"{text}; allowed: sim.dt < {bound:.4g} (or sim.allow_unstable = true)"
+            )
+        warnings.warn(
+            f"{text}; running anyway (sim.allow_unstable = true)", UnstableStepWarning, stacklevel=2
+        )
+    for key, value in (
+        ("sensing.period", cfg.sensing.period),
+        ("comm.beacon_period", cfg.comm.beacon_period),
+        ("comm.map_period", cfg.comm.map_period),
+        ("metrics.period", cfg.metrics.period),
+        ("metrics.replay_period", cfg.metrics.replay_period),
+    ):
+        if 0 < _ticks(value) < dt:
+            raise ConfigError(
+                f"{key} = {_val(value)} is shorter than sim.dt = {_val(sim.dt)}; allowed: a "
+                "period >= sim.dt (nothing moves between two physics steps)"
+            )
+    for i, t in enumerate(cfg.metrics.snapshots):
+        if not 0 <= t <= sim.t_max:
+            raise ConfigError(
+                f"metrics.snapshots[{i}] = {_val(t)} is out of range; allowed: a time in "
+                f"[0, sim.t_max = {_val(sim.t_max)}] s"
+            )
+
+
+def _check_starts(cfg: Config) -> None:
+    """One distinct explicit start per agent; random starts that can fit at all."""
+    a = cfg.agents
+    if a.start is not None:
+        if len(a.start) != a.count:
+            raise ConfigError(
+                f"agents.start has {len(a.start)} positions but agents.count = "
+                f"{a.count}; allowed: one [x, y] per agent"
+            )
+        seen: dict[tuple[float, float], int] = {}
+        for i, p in enumerate(a.start):
+            if p in seen:
+                raise ConfigError(
+                    f"agents.start[{i}] = [{p[0]:g}, {p[1]:g}] coincides with "
+                    f"agents.start[{seen[p]}]; allowed: distinct positions"
+                )
+            seen[p] = i
+        return
+    w = cfg.world
+    area = (w.x_range[1] - w.x_range[0]) * (w.y_range[1] - w.y_range[0])
+    disc = math.pi * (a.start_separation / 2) ** 2
+    # Discs of diameter start_separation around the starts do not overlap: no more of
+    # them fit than the densest packing allows (pi / sqrt(12)), plus the area's rim.
+    limit = (area + 4 * math.sqrt(area) * a.start_separation) / (disc * math.sqrt(12) / math.pi)
+    if disc > 0 and a.count > max(1.0, limit):
+        raise ConfigError(
+            f"agents.count = {a.count}: that many random starts {a.start_separation:g} m apart "
+            f"cannot fit in the {area:g} m^2 area (at most ~{int(max(1, limit))}); allowed: fewer "
+            "agents, a smaller agents.start_separation, or a larger area"
+        )
 
 
 def _check_obstacle(ob: ObstacleSpec, key: str, w: WorldConfig) -> None:
@@ -657,6 +962,15 @@ def load(path: str | Path | None = None, overrides: Mapping[str, Any] | None = N
     return cfg.replace(overrides) if overrides else cfg
 
 
+def _val(value: Any) -> str:
+    """A value as TOML would show it, exactly (floats by repr, not rounded)."""
+    if isinstance(value, float):
+        return repr(value)
+    if isinstance(value, tuple):
+        return "[" + ", ".join(_val(v) for v in value) + "]"
+    return _show(value)
+
+
 def _show(value: Any) -> str:
     """A default as it would be written in TOML."""
     if value is None:
@@ -683,3 +997,6 @@ def reference() -> list[tuple[str, str, str]]:
             default = "the paper's scene" if f.name == "obstacles" else _show(f.default)
             rows.append((f"{section.name}.{f.name}", default, f.metadata.get("doc", "")))
     return rows
+
+
+_READY = True

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import re
 import tomllib
 import typing
 
@@ -12,14 +13,21 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from des_swarm.config import (
+    AgentsConfig,
     Config,
     ConfigError,
     ControlConfig,
+    RadioConfig,
+    RecognitionConfig,
+    SimConfig,
+    UnstableStepWarning,
+    WorldConfig,
     from_dict,
     load,
     parse_overrides,
     parse_value,
     reference,
+    stability_bound,
 )
 
 # ----------------------------------------------------------------------------- defaults
@@ -135,7 +143,7 @@ def test_to_toml_writes_inf_bandwidth_as_toml_inf():
 @settings(max_examples=25, deadline=None)
 @given(
     loss=st.floats(0.0, 1.0),
-    latency=st.floats(0.0, 10.0),
+    latency=st.one_of(st.just(0.0), st.floats(1e-6, 10.0)),  # 0 or at least one tick
     bandwidth=st.one_of(st.just(math.inf), st.floats(1e-3, 1e12)),
     count=st.integers(1, 20),
     seed=st.integers(0, 2**32),
@@ -192,14 +200,14 @@ BAD = [
     ({"comm.map_policy": "sometimes"}, ["comm.map_policy", "'delta' or 'full'"]),
     ({"radio.loss": 1.5}, ["radio.loss", "1.5", "[0, 1]"]),
     ({"radio.loss": -0.1}, ["radio.loss", "[0, 1]"]),
-    ({"radio.latency": -0.5}, ["radio.latency", ">= 0"]),
+    ({"radio.latency": -0.5}, ["radio.latency", "0 or a duration in [1e-06"]),
     ({"radio.latency": math.nan}, ["radio.latency", "nan"]),
     ({"radio.bandwidth": 0.0}, ["radio.bandwidth", "> 0"]),
     ({"radio.queue_capacity": 0}, ["radio.queue_capacity", ">= 1"]),
-    ({"control.h_alpha": 1.0}, ["control.h_alpha", "(0, 1)"]),
-    ({"control.h_beta": 0.0}, ["control.h_beta", "(0, 1)"]),
-    ({"control.epsilon": 1.0}, ["control.epsilon", "(0, 1)"]),
-    ({"agents.count": 0}, ["agents.count", ">= 1"]),
+    ({"control.h_alpha": 1.0}, ["control.h_alpha", "(0, 0.999]"]),
+    ({"control.h_beta": 0.0}, ["control.h_beta", "(0, 0.999]"]),
+    ({"control.epsilon": 1.0}, ["control.epsilon", "[1e-06, 1)"]),
+    ({"agents.count": 0}, ["agents.count", "[1, 10000]"]),
     ({"world.x_range": [1.0, 2.0, 3.0]}, ["world.x_range", "2 elements"]),
     ({"world.x_range": [5.0, 5.0], "world.obstacles": []}, ["world.x_range", "low < high"]),
     ({"world.cell_size": -1.0}, ["world.cell_size", "> 0"]),
@@ -210,6 +218,27 @@ BAD = [
     ({"agents.start": [["a", 0.0]] * 3}, ["agents.start[0][0]", "a number"]),
     ({"radio": 3}, ["radio", "must be a table"]),
     ({"radio.loss.x": 1}, ["radio.loss.x"]),
+    # representable bounds (issue: accepted, then a traceback)
+    ({"sim.t_max": math.inf}, ["sim.t_max", "inf", "[1e-06, 1e+09]"]),
+    ({"sim.t_max": "inf"}, ["sim.t_max", "[1e-06, 1e+09]"]),
+    ({"radio.latency": 1e308}, ["radio.latency", "1e+308", "1e+09] s"]),
+    ({"comm.beacon_period": 1e-9}, ["comm.beacon_period", "1e-09", "1 µs"]),
+    ({"sim.dt": 1.5e-6, "sim.control_period": 0.03}, ["sim.dt", "whole number of microseconds"]),
+    ({"world.cell_size": math.inf}, ["world.cell_size", "> 0 (finite)"]),
+    ({"world.cell_size": 1e-6}, ["world.cell_size", "16,777,216 cells"]),
+    ({"world.cell_size": 0.05, "agents.count": 1000}, ["agents.count", "268,435,456"]),
+    ({"sensing.r_s": math.inf}, ["sensing.r_s", "(finite)"]),
+    ({"world.x_range": [-math.inf, 50.0]}, ["world.x_range[0]", "finite"]),
+    ({"agents.count": 100_000_000}, ["agents.count", "[1, 10000]"]),
+    ({"agents.count": 400}, ["agents.count", "cannot fit"]),
+    ({"agents.start": [[0.0, 0.0], [0.0, 0.0], [10.0, 10.0]]}, ["agents.start[1]", "coincides"]),
+    ({"metrics.snapshots": [-1.0]}, ["metrics.snapshots[0]", "[0, sim.t_max"]),
+    ({"metrics.snapshots": [500.0]}, ["metrics.snapshots[0]", "[0, sim.t_max"]),
+    ({"sensing.period": 0.001}, ["sensing.period", "shorter than sim.dt"]),
+    ({"sim.dt": 0.5, "sim.control_period": 0.5}, ["sim.dt", "stability bound", "allow_unstable"]),
+    ({"control.c1_gamma": 1e6}, ["sim.dt", "stability bound"]),
+    ({"faults.blackouts": [[1.0, 1e300]]}, ["faults.blackouts[0][1]", "or inf"]),
+    ({"agents.seed": 2**64}, ["agents.seed"]),
 ]
 
 
@@ -442,6 +471,67 @@ def test_every_key_can_be_overridden_with_its_own_default():
 
 
 def test_control_config_defaults_are_validated_like_loaded_values():
-    with pytest.raises(ConfigError, match="control.d_a"):
+    """The dataclass itself refuses what the loader refuses, with the same message."""
+    with pytest.raises(ConfigError) as from_python:
+        ControlConfig(d_a=0.0)
+    with pytest.raises(ConfigError) as from_file:
         from_dict({"control": {"d_a": 0.0}})
+    assert "control.d_a" in str(from_python.value)
+    assert str(from_python.value) == str(from_file.value)
     assert ControlConfig().d_a == 12.0
+
+
+@pytest.mark.parametrize(
+    "build, needle",
+    [
+        (lambda: RadioConfig(loss=5.0), "radio.loss = 5.0"),
+        (lambda: RadioConfig(latency=1e308), "radio.latency"),
+        (lambda: RadioConfig(loss="0.5"), "radio.loss"),
+        (lambda: SimConfig(t_max=math.inf), "sim.t_max"),
+        (lambda: SimConfig(dt=1e-9), "sim.dt"),
+        (lambda: AgentsConfig(count=0), "agents.count"),
+        (lambda: WorldConfig(cell_size=math.nan), "world.cell_size"),
+        (lambda: Config(sim=SimConfig(dt=0.5, control_period=0.5)), "stability bound"),
+        (lambda: Config(radio={"loss": 0.5}), "radio"),
+    ],
+)
+def test_dataclasses_validate_on_construction(build, needle):
+    with pytest.raises(ConfigError, match=re.escape(needle)):
+        build()
+
+
+def test_dataclass_coerces_like_the_loader():
+    """An int for a float and a list for a tuple become what the loader would make of them."""
+    w = WorldConfig(cell_size=2, x_range=[-50, 50])
+    assert w.cell_size == 2.0 and isinstance(w.cell_size, float)
+    assert w.x_range == (-50.0, 50.0) and isinstance(w.x_range, tuple)
+    assert (
+        Config(world=w).world == from_dict({"world": {"cell_size": 2, "x_range": [-50, 50]}}).world
+    )
+
+
+def test_allow_unstable_lets_a_large_dt_through_with_a_warning():
+    with pytest.warns(UnstableStepWarning, match="sim.dt = 0.05"):
+        cfg = Config().replace(
+            {"sim.dt": 0.05, "sim.control_period": 0.05, "sim.allow_unstable": True}
+        )
+    assert cfg.sim.dt == 0.05
+
+
+def test_default_dt_is_inside_the_stability_bound():
+    assert Config().sim.dt < stability_bound(ControlConfig()) < 0.05
+
+
+def test_stability_bound_falls_with_stiffer_gains():
+    soft = stability_bound(ControlConfig())
+    assert stability_bound(ControlConfig(c1_gamma=300.0)) < soft
+    assert stability_bound(ControlConfig(c1_alpha=600.0)) < soft
+
+
+def test_recognition_min_step_has_one_default():
+    """RecognitionParams (the model) takes its defaults from RecognitionConfig (the config)."""
+    from des_swarm.model.recognition import RecognitionParams
+
+    assert RecognitionParams().min_step == RecognitionConfig().min_step == 0.05
+    for name in ("straight_tol_deg", "curve_min_turn_deg", "circle_min_rotation_deg", "max_step"):
+        assert getattr(RecognitionParams(), name) == getattr(RecognitionConfig(), name)

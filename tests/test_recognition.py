@@ -36,6 +36,15 @@ from des_swarm.model.recognition import (
 
 DT = 0.05
 OFFSET = 6.0
+
+
+def _fine(**kw) -> RecognitionParams:
+    """Recogniser thresholds for these fine-grained unit cases: min_step 1 mm.
+
+    The simulator's default (recognition.min_step = 0.05 m, its one home in config.py)
+    skips the sub-centimetre steps these synthetic chains are sampled at.
+    """
+    return RecognitionParams(min_step=kw.pop("min_step", 1e-3), **kw)
 Closest = Callable[[np.ndarray], np.ndarray]
 
 
@@ -276,7 +285,7 @@ CIRCLE_CASES = [
 
 
 def _circle_run(radius, centre, start_angle, speed, direction, params=None, laps=1.3):
-    rec = ObstacleRecognizer(params or RecognitionParams())
+    rec = ObstacleRecognizer(params or _fine())
     pts = trace(
         closest_circle(centre, radius),
         start_at(centre, start_angle),
@@ -318,7 +327,7 @@ def test_circle_recognised_with_cells(radius, centre, start_angle, speed, direct
 
 @pytest.mark.parametrize("direction", [1, -1])
 def test_circle_axes_centre_rule_is_second_order(direction):
-    prm = RecognitionParams(circle_center="axes")
+    prm = _fine(circle_center="axes")
     rec, shape = _circle_run(8.0, (12.3, -7.1), 1.1, 8.0, direction, params=prm)
     assert isinstance(shape, Circle)
     assert math.dist(shape.center, (12.3, -7.1)) <= 2 * shape.tol**2 / 8.0 + 1e-9
@@ -328,7 +337,7 @@ def test_circle_axes_centre_rule_is_second_order(direction):
 @pytest.mark.parametrize("direction", [1, -1])
 def test_circle_paper_three_transitions_before_full_lap(direction):
     """circle_min_rotation_deg=0 is the paper's rule: 3 transitions suffice (< 1 lap)."""
-    prm = RecognitionParams(circle_min_rotation_deg=0.0)
+    prm = _fine(circle_min_rotation_deg=0.0)
     rec, shape = _circle_run(8.0, (1.0, 2.0), 0.8, 5.0, direction, params=prm, laps=0.95)
     assert isinstance(shape, Circle)
     assert rec.transitions >= 3
@@ -343,7 +352,7 @@ def test_circle_partial_lap_returns_none(laps, direction):
     assert shape is None
     assert rec.kind == "circle"
     # the paper's rule alone needs 3 quadrant transitions: half a lap is never enough
-    prm = RecognitionParams(circle_min_rotation_deg=0.0)
+    prm = _fine(circle_min_rotation_deg=0.0)
     rec, shape = _circle_run(8.0, (3.0, 4.0), 2.5, 5.0, direction, params=prm, laps=0.5)
     assert shape is None
 
@@ -371,7 +380,7 @@ def _centroid(vertices):
 
 def _polygon_run(vertices, start_angle, speed, segments, params=None):
     """Run a whole circumnavigation; also return all sensed points (they mark cells)."""
-    rec = ObstacleRecognizer(params or RecognitionParams())
+    rec = ObstacleRecognizer(params or _fine())
     c = _centroid(vertices)
     pts = trace(closest_polygon(vertices), start_at(c, start_angle), c, segments, speed=speed)
     pts = np.array(list(pts))
@@ -439,7 +448,7 @@ def test_remark1_direction_reversal_no_duplicate_sides(name):
 def test_remark1_agent_leaves_and_returns_elsewhere():
     vertices = POLYGONS["pentagon_big"]
     c = _centroid(vertices)
-    rec = ObstacleRecognizer(RecognitionParams())
+    rec = ObstacleRecognizer(_fine())
     first = trace(closest_polygon(vertices), start_at(c, 0.2), c, [(1, 0.4)])
     assert feed(rec, first) is None
     rec.interrupt()  # contact lost; agent comes back at another place
@@ -490,7 +499,7 @@ def test_l_shape_never_yields_shape(vertices, direction, speed, start_angle):
 def test_hybrid_circle_and_polygon_is_irregular(core, rounding, direction):
     c = _centroid(core)
     for speed, ang in [(3.0, 0.3), (8.0, 2.9)]:
-        rec = ObstacleRecognizer(RecognitionParams())
+        rec = ObstacleRecognizer(_fine())
         pts = trace(
             closest_polygon(core, rounding), start_at(c, ang), c, [(direction, 1.5)], speed=speed
         )
@@ -511,7 +520,7 @@ def _closest_d_shape(p: np.ndarray, r: float = 5.0, xcut: float = 3.0) -> np.nda
 @pytest.mark.parametrize(("direction", "angle"), [(1, 1.1), (-1, -1.1), (1, 3.0), (-1, 0.3)])
 def test_d_shape_never_yields_circle(direction, angle):
     pts = list(trace(_closest_d_shape, start_at((0, 0), angle), (0, 0), [(direction, 1.5)]))
-    rec = ObstacleRecognizer(RecognitionParams())
+    rec = ObstacleRecognizer(_fine())
     assert feed(rec, pts) is None
     assert rec.kind == "irregular"
 
@@ -522,7 +531,7 @@ def test_d_shape_fools_the_papers_three_transition_rule():
     Starting just after the flat cut, the arc alone gives 3 quadrant transitions and the
     paper's rule returns the full circle, which covers the cut-off free space.
     """
-    prm = RecognitionParams(circle_min_rotation_deg=0.0)
+    prm = _fine(circle_min_rotation_deg=0.0)
     pts = trace(_closest_d_shape, start_at((0, 0), 1.1), (0, 0), [(1, 1.5)])
     shape = feed(ObstacleRecognizer(prm), pts)
     assert isinstance(shape, Circle)
@@ -534,7 +543,7 @@ def test_notch_detected_by_max_step():
     notched = [(0, 0), (10, 0), (10, 10), (6, 10), (6, 8), (4, 8), (4, 10), (0, 10)]
     notched = [(float(x), float(y)) for x, y in notched]
     speed = 5.0
-    prm = RecognitionParams(max_step=speed * DT * 1.01)
+    prm = _fine(max_step=speed * DT * 1.01)
     rec, shape, _ = _polygon_run(notched, 0.3, speed, [(1, 1.3)], params=prm)
     assert shape is None
     assert rec.kind == "irregular"

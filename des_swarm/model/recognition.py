@@ -28,6 +28,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..config import RecognitionConfig as _RC
+
 __all__ = [
     "Circle",
     "ObstacleRecognizer",
@@ -50,20 +52,21 @@ _AXIS_EPS = 1e-9  # |component| below this counts as zero when determining the q
 class RecognitionParams:
     """Tunable thresholds of the obstacle recogniser (Sec. 4.3)."""
 
-    min_step: float = 1e-3  # m; differences shorter than this are skipped (eq. 17 undefined)
-    straight_tol_deg: float = 0.5  # two difference vectors are "identical" (same side) below this
+    # Keys of [recognition] take their one default from des_swarm.config.RecognitionConfig.
+    min_step: float = _RC.min_step  # m; shorter differences are skipped (eq. 17 undefined)
+    straight_tol_deg: float = _RC.straight_tol_deg  # vectors closer are "identical" (one side)
     min_side_points: int = 3  # consecutive identical difference vectors needed to count as a side
     circle_transitions: int = 3  # quadrant transitions that complete a circle (paper: 3)
-    curve_min_turn_deg: float = 0.02  # turn between consecutive vectors above this is non-zero
+    curve_min_turn_deg: float = _RC.curve_min_turn_deg  # a turn above this is non-zero
     corner_min_turn_deg: float = 20.0  # turns at/above this are jumps (corners), not curve steps
     curve_min_steps: int = 4  # consecutive same-sign non-zero sub-jump turns = evidence of a curve
-    circle_min_rotation_deg: float = 360.0  # tangent rotation needed before a circle is accepted
+    circle_min_rotation_deg: float = _RC.circle_min_rotation_deg  # tangent rotation for a circle
     circle_center: str = "paper"  # "paper": step-4 case rule; "axes": x/y from x/y-extrema
     circle_fit_tol: float = 1e-3  # m; radial misfit allowed beyond Circle.tol before rejection
     side_offset_tol: float = 0.05  # m; a parallel side farther than this from a known line is new
     polygon_fit_tol: float = 1e-3  # m; max distance of a stored point from the polygon boundary
     vertex_tol: float = 1e-2  # m; max distance of a computed vertex outside the points' hull
-    max_step: float = math.inf  # m; a longer difference (jump) proves non-convexity -> irregular
+    max_step: float = _RC.max_step  # m; a longer difference (jump) proves non-convexity
 
     def __post_init__(self) -> None:
         if self.circle_center not in ("paper", "axes"):
