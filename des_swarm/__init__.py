@@ -43,10 +43,14 @@ __all__ = [
 __version__ = "0.1.0"
 
 
-def write_run(result: Result, out: str | Path, figures: bool = True) -> Path:
-    """Write a run's directory: its records, maps, summary and (by default) its figures."""
+def write_run(result: Result, out: str | Path, figures: bool = True, replace: bool = True) -> Path:
+    """Write a run's directory: its records, maps, summary and (by default) its figures.
+
+    The directory is written whole or not at all; ``replace=False`` refuses to
+    replace an earlier run, and a folder that is not a run is always refused.
+    """
     if not figures:
-        return _output.write_run(result, out)
+        return _output.write_run(result, out, replace=replace)
     from .viz.plotting import plot_run
 
-    return _output.write_run(result, out, figures=plot_run)
+    return _output.write_run(result, out, figures=plot_run, replace=replace)

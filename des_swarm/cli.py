@@ -1,20 +1,34 @@
 """The ``des-swarm`` command line.
 
-Bad input (unknown key, wrong type, out-of-range value, malformed TOML,
-obstacle outside the area, no room for the agents) prints one line naming
-the key, the value and what is allowed, and exits with status 2, without a
-traceback.
+Bad input (unknown key, wrong type, out-of-range value, malformed or
+non-UTF-8 TOML, obstacle outside the area, no room for the agents, an
+output folder that cannot take the run) prints one line naming the key, the
+value and what is allowed, and exits with status 2, without a traceback;
+every such check that needs no simulation is made before one starts.
+Expected failures of the surroundings (I/O, permissions, an unreachable
+scheduler) print one line and exit 1; Ctrl-C exits 130. Anything else is a
+bug: one line says where the full traceback was written (``--debug`` shows
+it instead), and the exit status is 1.
 """
 
 from __future__ import annotations
 
 import argparse
+import datetime
+import os
 import sys
+import tempfile
+import traceback
+import warnings
 from pathlib import Path
 
-from .config import ConfigError, load, parse_overrides, reference
+from .config import ConfigError, ExternalError, load, parse_overrides, reference
 
 EXIT_BAD_INPUT = 2
+EXIT_FAILURE = 1
+EXIT_INTERRUPTED = 130
+DEFAULT_OUT = "runs/latest"
+"""The scratch directory of ``des-swarm run``: replaced by the next run without --force."""
 
 SUMMARY_ROWS = (
     ("seed", "{}"),
@@ -46,7 +60,14 @@ def _parser() -> argparse.ArgumentParser:
     run = sub.add_parser("run", help="simulate one scenario (default: the paper's)")
     run.add_argument("scenario", nargs="?", help="scenario TOML file (default: the paper's)")
     run.add_argument("--seed", type=int, default=None, help="seed (default: sim.seed, 0)")
-    run.add_argument("--out", default="runs/latest", help="output directory (default: runs/latest)")
+    run.add_argument(
+        "--out",
+        default=DEFAULT_OUT,
+        help=f"output directory (default: {DEFAULT_OUT}, replaced by every run)",
+    )
+    run.add_argument(
+        "--force", action="store_true", help="replace an earlier run in the --out directory"
+    )
     run.add_argument(
         "--set",
         dest="overrides",
@@ -65,7 +86,7 @@ def _parser() -> argparse.ArgumentParser:
     sw = sub.add_parser("sweep", help="run an experiment: factors x levels x replications")
     sw.add_argument("experiment", help="experiment TOML file (see experiments/*.toml)")
     sw.add_argument("--out", required=True, help="output directory (reuse it to resume)")
-    sw.add_argument("--workers", type=int, default=2, help="parallel runs (default 2)")
+    sw.add_argument("--workers", type=int, default=None, help="parallel runs (default 2)")
     sw.add_argument("--scheduler", help="address of a Dask scheduler, e.g. tcp://host:8786")
     sw.add_argument(
         "--dask-local", action="store_true", help="start a dask.distributed LocalCluster"
@@ -74,7 +95,7 @@ def _parser() -> argparse.ArgumentParser:
     tn = sub.add_parser("tune", help="tune the recalculation criteria per radio profile")
     tn.add_argument("tuning", help="tuning TOML file (see experiments/tune_recalculation.toml)")
     tn.add_argument("--out", required=True, help="output directory (reuse it to resume)")
-    tn.add_argument("--workers", type=int, default=2, help="parallel runs (default 2)")
+    tn.add_argument("--workers", type=int, default=None, help="parallel runs (default 2)")
     tn.add_argument("--scheduler", help="address of a Dask scheduler")
     tn.add_argument("--dask-local", action="store_true", help="start a dask LocalCluster")
     tn.add_argument("--quiet", action="store_true", help="no progress lines")
@@ -97,6 +118,10 @@ def _parser() -> argparse.ArgumentParser:
     rp = sub.add_parser("report", help="(re)write the report of a sweep directory")
     rp.add_argument("dir", help="sweep output directory")
     sub.add_parser("keys", help="print every config key with its default and meaning")
+    for p in sub.choices.values():
+        p.add_argument(
+            "--debug", action="store_true", help="show the full traceback of an internal error"
+        )
     return ap
 
 
@@ -109,6 +134,7 @@ def _fmt(value, pattern: str) -> str:
 def cmd_run(args: argparse.Namespace) -> int:
     """``des-swarm run``."""
     from . import write_run
+    from .results.output import check_run_dir
     from .sim.simulation import Simulation
 
     overrides = parse_overrides(args.overrides)
@@ -121,9 +147,11 @@ def cmd_run(args: argparse.Namespace) -> int:
                 "separated by commas, e.g. 9,23,60"
             ) from None
     cfg = load(args.scenario, overrides)
+    replace = args.force or args.out == DEFAULT_OUT
+    _checked(check_run_dir, args.out, replace)  # before the simulation, not after it
     sim = Simulation(cfg, seed=args.seed, progress=not args.quiet)
     result = sim.run()
-    out = write_run(result, Path(args.out), figures=not args.no_figures)
+    out = _checked(write_run, result, Path(args.out), figures=not args.no_figures, replace=replace)
     width = max(len(k) for k, _ in SUMMARY_ROWS)
     for key, pattern in SUMMARY_ROWS:
         print(f"  {key:<{width}}  {_fmt(result.summary[key], pattern)}")
@@ -136,11 +164,12 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     from .study import experiment
     from .study.sweep import sweep
 
+    workers = _workers(args)
     exp = experiment.load(args.experiment)
     runs = sweep(
         exp,
         args.out,
-        workers=args.workers,
+        workers=workers,
         scheduler=args.scheduler,
         dask_local=args.dask_local,
         progress=not args.quiet,
@@ -151,15 +180,44 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     return 0 if counts.get("ok", 0) == len(runs) else 1
 
 
+def _workers(args: argparse.Namespace) -> int:
+    """--workers >= 1, and not next to --scheduler (whose cluster has its own); syntax checked."""
+    from .study.sweep import check_scheduler
+
+    if args.workers is not None and args.workers < 1:
+        raise ConfigError(f"--workers {args.workers} is out of range; allowed: an integer >= 1")
+    if args.scheduler is not None:
+        check_scheduler(args.scheduler)
+        if args.workers is not None:
+            raise ConfigError(
+                f"--workers {args.workers} has no effect with --scheduler (the cluster's "
+                "workers run the runs); allowed: one or the other"
+            )
+        if args.dask_local:
+            raise ConfigError("--dask-local and --scheduler exclude each other; allowed: one")
+    return 2 if args.workers is None else args.workers
+
+
+def _checked(fn, *args, **kwargs):
+    """Call ``fn``; a ValueError (a directory or option it refuses) is bad input."""
+    try:
+        return fn(*args, **kwargs)
+    except ConfigError:
+        raise
+    except ValueError as exc:
+        raise ConfigError(str(exc)) from None
+
+
 def cmd_tune(args: argparse.Namespace) -> int:
     """``des-swarm tune``."""
     from .study import tuning
 
+    workers = _workers(args)
     spec = tuning.load(args.tuning)
     tuning.tune(
         spec,
         args.out,
-        workers=args.workers,
+        workers=workers,
         scheduler=args.scheduler,
         dask_local=args.dask_local,
         progress=not args.quiet,
@@ -221,9 +279,41 @@ def cmd_keys(args: argparse.Namespace) -> int:
     return 0
 
 
+def _warning_line(message, category, filename, lineno, file=None, line=None):
+    """Warnings as one ``des-swarm: warning:`` line on stderr, without source location."""
+    print(f"des-swarm: warning: {message}", file=sys.stderr)
+
+
+def _internal_error(exc: BaseException) -> int:
+    """One line for a bug, the full traceback in a file; exit status 1."""
+    stamp = datetime.datetime.now().strftime("%Y%m%d-%H%M%S")
+    text = "".join(traceback.format_exception(exc))
+    where = None
+    try:
+        fd, where = tempfile.mkstemp(prefix=f"des-swarm-{stamp}-", suffix=".log")
+        with os.fdopen(fd, "w") as f:
+            f.write(text)
+    except OSError:
+        where = None
+    said = f"{type(exc).__name__}: {exc}".splitlines()[0][:300]
+    hint = f"full traceback in {where}" if where else "the traceback could not be saved"
+    print(
+        f"des-swarm: internal error: {said} ({hint}; rerun with --debug to see it here)",
+        file=sys.stderr,
+    )
+    return EXIT_FAILURE
+
+
+def _os_error(exc: OSError) -> str:
+    what = exc.strerror or str(exc)
+    name = exc.filename if exc.filename is not None else ""
+    return f"{what}: {name}" if name else what
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the console script."""
     args = _parser().parse_args(argv)
+    debug = getattr(args, "debug", False)
     commands = {
         "run": cmd_run,
         "sweep": cmd_sweep,
@@ -234,16 +324,30 @@ def main(argv: list[str] | None = None) -> int:
         "keys": cmd_keys,
     }
     try:
-        return commands[args.command](args)
+        with warnings.catch_warnings():
+            warnings.showwarning = _warning_line  # restored on leaving the block
+            return commands[args.command](args)
     except ConfigError as exc:
         print(f"des-swarm: error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:
         print("des-swarm: interrupted", file=sys.stderr)
-        return 130
+        return EXIT_INTERRUPTED
     except BrokenPipeError:  # e.g. `des-swarm keys | head`
         sys.stderr.close()
         return 0
+    except ExternalError as exc:
+        print(f"des-swarm: error: {exc}", file=sys.stderr)
+        return EXIT_FAILURE
+    except OSError as exc:  # I/O: disk full, permissions, a vanished directory
+        if debug:
+            raise
+        print(f"des-swarm: error: {_os_error(exc)}", file=sys.stderr)
+        return EXIT_FAILURE
+    except Exception as exc:  # noqa: BLE001 - a bug: one line, the traceback in a file
+        if debug:
+            raise
+        return _internal_error(exc)
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -32,6 +32,13 @@ class ConfigError(ValueError):
     """A configuration value was refused; the message names key, value and what is allowed."""
 
 
+class ExternalError(RuntimeError):
+    """Something outside des_swarm failed as can be expected (an unreachable scheduler).
+
+    The command line prints its one-line message and exits with status 1.
+    """
+
+
 TICK = 1e-6
 """The clock's resolution (s): simulated time is kept in integer microseconds (clock.py)."""
 
@@ -939,9 +946,22 @@ def parse_overrides(items: list[str]) -> dict[str, Any]:
 def read_toml(path: str | Path, what: str) -> dict[str, Any]:
     """Parse a TOML file; a missing file or bad TOML is a ConfigError naming the ``what`` file."""
     p = Path(path)
+    if p.is_dir():
+        raise ConfigError(f"{what} file '{p}' is a directory; allowed: a TOML file")
     if not p.is_file():
         raise ConfigError(f"{what} file '{p}' does not exist")
-    return _parse_toml(p.read_text(), str(p))
+    try:
+        raw = p.read_bytes()
+    except OSError as exc:
+        raise ConfigError(f"{what} file '{p}' cannot be read: {exc.strerror}") from None
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ConfigError(
+            f"{what} file '{p}' is not UTF-8 text (byte {raw[exc.start]:#04x} at offset "
+            f"{exc.start}); allowed: a UTF-8 TOML file"
+        ) from None
+    return _parse_toml(text, str(p))
 
 
 def _parse_toml(text: str, source: str) -> dict[str, Any]:

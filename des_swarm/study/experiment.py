@@ -32,6 +32,7 @@ from __future__ import annotations
 import hashlib
 import itertools
 import json
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -54,6 +55,8 @@ KEYS = (
     "profiles",
 )
 DESIGNS = ("grid", "ofat")
+MAX_RUNS = 100_000
+"""Most runs one experiment may plan (levels x replications); more is refused at once."""
 
 
 @dataclass(frozen=True)
@@ -167,8 +170,35 @@ def load(path: str | Path) -> Experiment:
     path = Path(path)
     data = cfgmod.read_toml(path, "experiment")
     exp = from_dict(data, path.parent, name=path.stem)
-    exp.runs()  # validates every level
+    specs = exp.runs()  # validates every level
+    if exp.metrics is not None:
+        check_metrics(exp.metrics, specs[0].config)
     return exp
+
+
+def metric_names(cfg: Config) -> set[str]:
+    """Every metric a run of ``cfg`` reports (its summary's keys, plus ``wall`` and ``t_max``).
+
+    Found from a run of one tick, so that a misspelt metric is refused before the sweep.
+    """
+    from ..sim.simulation import run
+
+    probe = cfg.replace({"sim.t_max": 1e-6, "metrics.log_messages": False})
+    return set(run(probe).summary) - {"seed"} | {"wall", "t_max"}
+
+
+def check_metrics(metrics: list[str], cfg: Config) -> None:
+    """Refuse a metric name that no run reports, naming the closest known ones."""
+    import difflib
+
+    known = metric_names(cfg)
+    for m in metrics:
+        if m not in known:
+            close = difflib.get_close_matches(m, sorted(known), n=3)
+            hint = f"did you mean {', '.join(close)}? " if close else ""
+            raise ConfigError(
+                f"metrics: {m!r} is not a metric; {hint}allowed: any of {', '.join(sorted(known))}"
+            )
 
 
 def from_dict(data: dict[str, Any], root: Path = Path("."), name: str = "experiment") -> Experiment:
@@ -184,11 +214,15 @@ def from_dict(data: dict[str, Any], root: Path = Path("."), name: str = "experim
         if not scenario.is_file():
             raise ConfigError(f"scenario = '{data['scenario']}': no such file {scenario}")
     reps = data.get("replications", 10)
-    if isinstance(reps, bool) or not isinstance(reps, int) or reps < 1:
-        raise ConfigError(f"replications = {reps!r} is not allowed; allowed: an integer >= 1")
+    if isinstance(reps, bool) or not isinstance(reps, int) or not 1 <= reps <= MAX_RUNS:
+        raise ConfigError(
+            f"replications = {reps!r} is not allowed; allowed: an integer in [1, {MAX_RUNS}]"
+        )
     seed = data.get("seed", 0)
-    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
-        raise ConfigError(f"seed = {seed!r} is not allowed; allowed: an integer >= 0")
+    if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed < 2**63 - MAX_RUNS:
+        raise ConfigError(
+            f"seed = {seed!r} is not allowed; allowed: an integer in [0, 2^63 - {MAX_RUNS})"
+        )
     design = data.get("design", "grid")
     if design not in DESIGNS:
         raise ConfigError(f"design = {design!r} is not known; allowed: 'grid' or 'ofat'")
@@ -214,6 +248,13 @@ def from_dict(data: dict[str, Any], root: Path = Path("."), name: str = "experim
             raise ConfigError(f"factors.{key}: mixes tables and values; allowed: one or the other")
         if all(tables) and not all(isinstance(v.get("label"), str) for v in levels):
             raise ConfigError(f"factors.{key}: every profile table needs a string 'label'")
+    sizes = [len(v) for v in factors.values()]
+    planned = math.prod(sizes) if design == "grid" else 1 + sum(sizes)
+    if planned * reps > MAX_RUNS:
+        raise ConfigError(
+            f"factors x replications plan {planned:,} levels x {reps} = {planned * reps:,} runs; "
+            f"allowed: at most {MAX_RUNS:,} runs in one experiment"
+        )
     base = _table(data, "base")
     for key in base:
         if key not in factors:

@@ -19,13 +19,29 @@ after a crash or Ctrl-C the same command redoes only the runs without a
 JSON; a run's id is a hash of its resolved config and seed, so it is done
 exactly once. A run that raises is recorded with its error (status
 ``error``), does not stop the sweep, and is retried by the next invocation.
+A result file that cannot be read (truncated, not JSON) is moved aside to
+``runs/<run_id>.corrupt-<k>.json``, reported with a :class:`CorruptRunWarning`,
+and its run is redone.
+
+A sweep directory belongs to one experiment: sweeping a different one into it
+(other factors, levels, fixed settings, scenario, seed, design or metrics;
+the number of replications may change) is refused, naming the difference, and
+a non-empty folder that is not a sweep is refused too. Local pool workers die
+with the driver, even when it is killed with SIGKILL (``PR_SET_PDEATHSIG`` on
+Linux, and a watchdog thread that polls the parent elsewhere).
 """
 
 from __future__ import annotations
 
 import json
+import os
+import re
+import signal
+import sys
+import threading
 import time
 import traceback
+import warnings
 from collections.abc import Iterable
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from pathlib import Path
@@ -34,7 +50,7 @@ from typing import Any
 import pandas as pd
 from tqdm import tqdm
 
-from ..config import from_dict
+from ..config import ConfigError, ExternalError, from_dict
 from ..results.output import atomic_write
 from . import experiment as expmod
 
@@ -67,6 +83,10 @@ def execute(run_id: str, config: dict[str, Any], seed: int) -> dict[str, Any]:
     }
 
 
+class CorruptRunWarning(UserWarning):
+    """A stored run could not be read; it was moved aside and will be redone."""
+
+
 class Store:
     """The runs already finished in an output directory."""
 
@@ -76,11 +96,9 @@ class Store:
         self.dir.mkdir(parents=True, exist_ok=True)
 
     def done(self, run_id: str) -> bool:
-        """Whether ``run_id`` finished without error."""
-        path = self.dir / f"{run_id}.json"
-        if not path.is_file():
-            return False
-        return json.loads(path.read_text()).get("status") == "ok"
+        """Whether ``run_id`` finished without error (a corrupt record is moved aside: no)."""
+        rec = self.record(run_id)
+        return rec is not None and rec.get("status") == "ok"
 
     def write(self, spec: expmod.RunSpec, record: dict[str, Any], t_max: float) -> None:
         """Persist one finished run atomically (time series first, then the record)."""
@@ -101,9 +119,37 @@ class Store:
         atomic_write(self.dir / f"{spec.run_id}.json", lambda f: f.write(text))
 
     def record(self, run_id: str) -> dict[str, Any] | None:
-        """The stored record of a run, if any."""
+        """The stored record of a run, if any; a corrupt one is moved aside and counts as none."""
         path = self.dir / f"{run_id}.json"
-        return json.loads(path.read_text()) if path.is_file() else None
+        if not path.is_file():
+            return None
+        try:
+            rec = json.loads(path.read_text(encoding="utf-8"))
+            ok = isinstance(rec, dict) and isinstance(rec.get("status"), str)
+            if ok and rec["status"] == "ok":
+                ok = isinstance(rec.get("summary"), dict)
+        except (UnicodeDecodeError, json.JSONDecodeError):
+            ok = False
+        if ok:
+            return rec
+        self._move_aside(path)
+        return None
+
+    def _move_aside(self, path: Path) -> None:
+        run_id = path.name.removesuffix(".json")
+        k = 0
+        while (self.dir / f"{run_id}.corrupt-{k}.json").exists():
+            k += 1
+        aside = self.dir / f"{run_id}.corrupt-{k}.json"
+        os.replace(path, aside)
+        ts = self.dir / f"{run_id}.ts.csv"
+        if ts.exists():
+            os.replace(ts, self.dir / f"{run_id}.corrupt-{k}.ts.csv")
+        warnings.warn(
+            f"{path} could not be read; moved aside to {aside.name}, the run will be redone",
+            CorruptRunWarning,
+            stacklevel=3,
+        )
 
 
 def _json_default(x: Any) -> Any:
@@ -150,6 +196,9 @@ def sweep(
     """
     exp = prepare(exp)
     out = Path(out)
+    claim(out, exp.to_dict(), "experiment.toml", "sweep")
+    if scheduler is not None:
+        check_scheduler(scheduler)
     store = Store(out)
     atomic_write(out / "experiment.toml", lambda f: f.write(exp.to_toml()))
     specs = exp.runs()
@@ -179,6 +228,139 @@ def sweep(
     return runs
 
 
+SWEEP_ENTRIES = frozenset(
+    {
+        "experiment.toml",
+        "tuning.toml",
+        "runs",
+        "runs.csv",
+        "timeseries.csv",
+        "summary.csv",
+        "summary.md",
+        "paired.csv",
+        "plots",
+        "trials.csv",
+        "holdout.csv",
+        "best.toml",
+    }
+)
+"""What a sweep or tuning directory may hold (anything else: the folder is someone's)."""
+
+MAY_CHANGE = ("replications",)
+"""Experiment keys that may differ when resuming: run ids are hashes of each run's config."""
+
+
+def claim(
+    out: Path, spec: dict[str, Any], name: str, what: str, may_change: tuple[str, ...] = MAY_CHANGE
+) -> None:
+    """Refuse ``out`` unless it is new, empty, or already holds this same ``spec`` in ``name``.
+
+    Args:
+        out: The sweep (or tuning) directory.
+        spec: The resolved definition, as written to ``out / name``.
+        name: ``experiment.toml`` or ``tuning.toml``.
+        what: "sweep" or "tuning", for the message.
+        may_change: Keys that may differ (a resumed sweep may change its replications).
+    """
+    import tomllib
+
+    if str(out) == "":
+        raise ConfigError("--out '' names no directory; allowed: a directory path")
+    if out.exists() and not out.is_dir():
+        raise ConfigError(f"--out {out} is a file; allowed: a directory")
+    if not out.is_dir() or not any(out.iterdir()):
+        return
+    path = out / name
+    if not path.is_file():
+        extra = sorted(p.name for p in out.iterdir() if p.name not in SWEEP_ENTRIES)
+        why = f"it holds {', '.join(extra[:3])}" if extra else f"it has no {name}"
+        raise ConfigError(
+            f"--out {out} is not a {what} directory ({why}); allowed: a new or empty "
+            f"directory, or the directory of this same {what} (to resume it)"
+        )
+    try:
+        old = tomllib.loads(path.read_text(encoding="utf-8"))
+    except (UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
+        raise ConfigError(
+            f"{path} cannot be read ({exc}); allowed: a directory whose {name} is intact"
+        ) from None
+    new = tomllib.loads(_toml(spec))  # the same round trip as the stored file
+    diff = _first_difference(old, new, skip=may_change)
+    if diff is not None:
+        key, there, here = diff
+        raise ConfigError(
+            f"--out {out} holds a different {what}: {key} = {there} there, {here} here; "
+            f"allowed: the same {what} (to resume it), or another --out"
+        )
+
+
+def _toml(spec: dict[str, Any]) -> str:
+    import tomli_w
+
+    return tomli_w.dumps(spec)
+
+
+def _first_difference(
+    old: Any, new: Any, prefix: str = "", skip: tuple[str, ...] = ()
+) -> tuple[str, str, str] | None:
+    """(dotted key, old value, new value) of the first difference, or None."""
+    if isinstance(old, dict) and isinstance(new, dict):
+        for k in sorted(set(old) | set(new)):
+            key = f"{prefix}{k}"
+            if key in skip:
+                continue
+            if k not in old or k not in new:
+                return key, _shown(old.get(k)), _shown(new.get(k))
+            d = _first_difference(old[k], new[k], key + ".")
+            if d is not None:
+                return d
+        return None
+    return None if old == new else (prefix.rstrip("."), _shown(old), _shown(new))
+
+
+def _shown(v: Any) -> str:
+    return "(absent)" if v is None else json.dumps(v, default=str)
+
+
+_SCHEDULER = re.compile(r"^(?:(?:tcp|tls|inproc|ucx|ws|wss)://)?(\[[0-9a-fA-F:]+\]|[\w.-]+):(\d+)$")
+
+
+def check_scheduler(address: str) -> None:
+    """Refuse a malformed Dask scheduler address before anything runs."""
+    m = _SCHEDULER.match(address)
+    if m is None or not 0 < int(m.group(2)) < 65536:
+        raise ConfigError(
+            f"--scheduler {address!r} is not a scheduler address; allowed: "
+            "[tcp://]HOST:PORT with a port in 1..65535, e.g. tcp://10.0.0.5:8786"
+        )
+
+
+def _die_with_parent(parent: int) -> None:
+    """Pool-worker initializer: end this worker when the driver ``parent`` dies, even by SIGKILL.
+
+    Linux: the kernel sends SIGKILL at the parent's death (``PR_SET_PDEATHSIG``). Everywhere,
+    a daemon thread also polls the parent's pid and exits when it changed (reparenting).
+    """
+    if sys.platform.startswith("linux"):
+        try:
+            import ctypes
+
+            libc = ctypes.CDLL(None, use_errno=True)
+            libc.prctl(1, signal.SIGKILL, 0, 0, 0)  # PR_SET_PDEATHSIG = 1
+        except (OSError, AttributeError):
+            pass
+    if os.getppid() != parent:  # the driver died before the line above ran
+        os._exit(1)
+
+    def watch() -> None:
+        while True:
+            time.sleep(0.5)
+            if os.getppid() != parent:
+                os._exit(1)
+
+    threading.Thread(target=watch, name="die-with-parent", daemon=True).start()
+
+
 def execute_all(
     todo: list[expmod.RunSpec], workers: int, scheduler: str | None, dask_local: bool
 ) -> Iterable[tuple[expmod.RunSpec, dict[str, Any]]]:
@@ -190,7 +372,11 @@ def execute_all(
     if scheduler or dask_local:
         yield from _on_dask(args, by_id, workers, scheduler)
         return
-    with ProcessPoolExecutor(max_workers=max(1, workers)) as pool:
+    if workers < 1:
+        raise ConfigError(f"workers = {workers} is out of range; allowed: an integer >= 1")
+    with ProcessPoolExecutor(
+        max_workers=workers, initializer=_die_with_parent, initargs=(os.getpid(),)
+    ) as pool:
         pending = {pool.submit(execute, *a): rid for rid, a in args.items()}
         try:
             while pending:
@@ -215,7 +401,12 @@ def _on_dask(args, by_id, workers: int, scheduler: str | None):
             processes=True,
             dashboard_address=None,
         )
-    client = Client(scheduler or cluster)
+    try:
+        client = Client(scheduler or cluster, timeout="10s")
+    except (OSError, TimeoutError) as exc:
+        if cluster is not None:
+            cluster.close()
+        raise ExternalError(f"cannot reach the Dask scheduler at {scheduler}: {exc}") from None
     try:
         futures = {
             client.submit(execute, *a, key=f"run-{rid}", pure=False): rid for rid, a in args.items()
@@ -261,4 +452,14 @@ def assemble(out: Path, specs: list[expmod.RunSpec], store: Store) -> pd.DataFra
     return runs
 
 
-__all__ = ["Store", "assemble", "execute", "execute_all", "prepare", "sweep"]
+__all__ = [
+    "CorruptRunWarning",
+    "Store",
+    "assemble",
+    "check_scheduler",
+    "claim",
+    "execute",
+    "execute_all",
+    "prepare",
+    "sweep",
+]

@@ -55,7 +55,7 @@ from .. import config as cfgmod
 from ..config import Config, ConfigError
 from ..results.output import atomic_write
 from .experiment import RunSpec, run_id
-from .sweep import SWEEP_DEFAULTS, Store, execute_all
+from .sweep import SWEEP_DEFAULTS, Store, check_scheduler, claim, execute_all
 
 OBJECTIVES = {  # name -> direction
     "time_to_coverage_99": "minimize",
@@ -64,6 +64,8 @@ OBJECTIVES = {  # name -> direction
     "coverage_auc": "maximize",
     "distance_travelled": "minimize",
 }
+MAX_COUNT = 10_000
+"""Most trials, seeds or grid points a tuning file may ask for."""
 KEYS = (
     "scenario",
     "objective",
@@ -125,6 +127,30 @@ class Tuning:
     profiles: list[tuple[str, dict[str, Any]]]
     space: list[Param]
 
+    def to_dict(self) -> dict[str, Any]:
+        """The resolved tuning, as written to ``tuning.toml`` in the output directory."""
+        d: dict[str, Any] = {
+            "name": self.name,
+            "objective": self.objective,
+            "sampler": self.sampler,
+            "budget": self.budget,
+            "replications": self.replications,
+            "seed": self.seed,
+            "holdout_replications": self.holdout_replications,
+            "holdout_seed": self.holdout_seed,
+            "set": self.fixed,
+            "profiles": [{"label": label, **prof} for label, prof in self.profiles],
+            "space": {
+                p.key: list(p.choices)
+                if p.choices is not None
+                else {"low": p.low, "high": p.high, **({} if p.step is None else {"step": p.step})}
+                for p in self.space
+            },
+        }
+        if self.scenario is not None:
+            d["scenario"] = str(self.scenario)
+        return d
+
     def base(self, profile: dict[str, Any]) -> Config:
         """The scenario with the fixed settings and a radio profile applied."""
         return cfgmod.load(self.scenario, {**SWEEP_DEFAULTS, **self.fixed, **profile})
@@ -149,14 +175,16 @@ def load(path: str | Path) -> Tuning:
         raise ConfigError(f"unknown tuning key '{unknown[0]}'; allowed: {', '.join(KEYS)}")
     scenario = data.get("scenario")
     if scenario is not None:
+        if not isinstance(scenario, str):
+            raise ConfigError(f"scenario = {scenario!r} must be a path string")
         scenario = (path.parent / scenario).resolve()
         if not scenario.is_file():
             raise ConfigError(f"scenario = '{data['scenario']}': no such file {scenario}")
     objective = data.get("objective", "time_to_coverage_99")
-    if objective not in OBJECTIVES:
+    if not isinstance(objective, str) or objective not in OBJECTIVES:
         raise ConfigError(f"objective = {objective!r}; allowed: {', '.join(OBJECTIVES)}")
     sampler = data.get("sampler", "tpe")
-    if sampler not in ("grid", "tpe"):
+    if not isinstance(sampler, str) or sampler not in ("grid", "tpe"):
         raise ConfigError(f"sampler = {sampler!r}; allowed: 'grid' or 'tpe'")
     ints = {}
     for key, default, low in (
@@ -167,22 +195,41 @@ def load(path: str | Path) -> Tuning:
         ("holdout_seed", 1000, 0),
     ):
         v = data.get(key, default)
-        if isinstance(v, bool) or not isinstance(v, int) or v < low:
-            raise ConfigError(f"{key} = {v!r} is not allowed; allowed: an integer >= {low}")
+        high = 2**62 if key.endswith("seed") else MAX_COUNT
+        if isinstance(v, bool) or not isinstance(v, int) or not low <= v <= high:
+            raise ConfigError(
+                f"{key} = {v!r} is not allowed; allowed: an integer in [{low}, {high}]"
+            )
         ints[key] = v
     search = range(ints["seed"], ints["seed"] + ints["replications"])
     held = range(ints["holdout_seed"], ints["holdout_seed"] + ints["holdout_replications"])
-    if set(search) & set(held):
+    if search.start < held.stop and held.start < search.stop:
         raise ConfigError("holdout_seed: the held-out seeds overlap the search seeds")
     fixed = data.get("set", {})
+    if not isinstance(fixed, dict):
+        raise ConfigError(f"[set] must be a table, got {fixed!r}")
     profiles = []
-    for i, prof in enumerate(data.get("profiles", [{"label": "default radio"}])):
+    raw_profiles = data.get("profiles", [{"label": "default radio"}])
+    if not isinstance(raw_profiles, list) or not raw_profiles:
+        raise ConfigError(f"profiles = {raw_profiles!r}: allowed: [[profiles]] tables")
+    for i, prof in enumerate(raw_profiles):
         if not isinstance(prof, dict) or not isinstance(prof.get("label"), str):
             raise ConfigError(f"profiles[{i}] needs a string 'label'")
         profiles.append((prof["label"], {k: v for k, v in prof.items() if k != "label"}))
-    space = [_param(k, v) for k, v in data.get("space", {}).items()]
+    if len({label for label, _ in profiles}) != len(profiles):
+        raise ConfigError("profiles: a label is repeated; allowed: one label per profile")
+    raw_space = data.get("space", {})
+    if not isinstance(raw_space, dict):
+        raise ConfigError(f"[space] must be a table, got {raw_space!r}")
+    space = [_param(k, v) for k, v in raw_space.items()]
     if not space:
         raise ConfigError("[space] is empty; allowed: dotted keys with a list or {low, high}")
+    if sampler == "grid":
+        points = math.prod(len(p.grid()) for p in space)
+        if points > MAX_COUNT:
+            raise ConfigError(
+                f"[space]: a grid search of {points:,} points; allowed: at most {MAX_COUNT:,}"
+            )
     t = Tuning(
         str(data.get("name", path.stem)),
         scenario,
@@ -220,12 +267,28 @@ def _param(key: str, value: Any) -> Param:
                 f"space.{key} = {value!r}: allowed: {{low, high}} and an optional step"
             )
         low, high, step = value["low"], value["high"], value.get("step")
-        if not (isinstance(low, int | float) and isinstance(high, int | float) and low < high):
-            raise ConfigError(f"space.{key}: low = {low!r} must be a number below high = {high!r}")
+        if not (_number(low) and _number(high) and low < high):
+            raise ConfigError(
+                f"space.{key}: low = {low!r} must be a finite number below high = {high!r}"
+            )
+        if step is not None and not (_number(step) and 0 < step <= high - low):
+            raise ConfigError(
+                f"space.{key}.step = {step!r} is out of range; allowed: a number in "
+                f"(0, high - low = {high - low:g}]"
+            )
+        if step is not None and (high - low) / step > MAX_COUNT:
+            raise ConfigError(
+                f"space.{key}.step = {step!r} gives {(high - low) / step:.3g} values; allowed: "
+                f"at most {MAX_COUNT:,}"
+            )
         return Param(
             key, low=float(low), high=float(high), step=None if step is None else float(step)
         )
     raise ConfigError(f"space.{key} = {value!r}: allowed: a list of values or {{low, high}}")
+
+
+def _number(x: Any) -> bool:
+    return isinstance(x, int | float) and not isinstance(x, bool) and math.isfinite(x)
 
 
 # -- evaluation -----------------------------------------------------------------------------
@@ -292,7 +355,11 @@ def tune(
 ) -> pd.DataFrame:
     """Search every profile, evaluate the best on held-out seeds, write the report; trials table."""
     out = Path(out)
+    claim(out, tuning.to_dict(), "tuning.toml", "tuning", may_change=())
+    if scheduler is not None:
+        check_scheduler(scheduler)
     out.mkdir(parents=True, exist_ok=True)
+    atomic_write(out / "tuning.toml", lambda f: f.write(tomli_w.dumps(tuning.to_dict())))
     ev = Evaluator(tuning, out, workers, scheduler, dask_local)
     search = range(tuning.seed, tuning.seed + tuning.replications)
     trials: list[dict[str, Any]] = []

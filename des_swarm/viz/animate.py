@@ -29,10 +29,12 @@ palette image (1 byte per pixel, not 3); MP4 needs ffmpeg on the PATH.
 
 from __future__ import annotations
 
+import math
 import os
 import time
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -534,6 +536,26 @@ def _event_text(e: pd.Series) -> str:
     return EVENT_TEXT.get(kind, "")
 
 
+MAX_FRAMES = 10_000
+"""Most frames one video may have (11 min at 15 fps); --speed must be high enough."""
+MAX_FPS = 120
+DPI_RANGE = (10, 400)
+"""Frame resolution bounds (10: 64 x 72 px; 400: 2560 x 2880 px, ~30 MB per frame)."""
+
+
+def check_options(fps: Any, speed: Any, dpi: Any) -> None:
+    """Refuse --fps, --speed and --dpi outside what can be rendered, before loading anything."""
+    if isinstance(fps, bool) or not (isinstance(fps, int) and 0 < fps <= MAX_FPS):
+        raise ValueError(f"--fps {fps} is not allowed; allowed: a whole number in [1, {MAX_FPS}]")
+    if isinstance(speed, bool) or not (
+        isinstance(speed, int | float) and math.isfinite(speed) and speed > 0
+    ):
+        raise ValueError(f"--speed {speed} is not allowed; allowed: a finite number > 0")
+    lo, hi = DPI_RANGE
+    if isinstance(dpi, bool) or not (isinstance(dpi, int) and lo <= dpi <= hi):
+        raise ValueError(f"--dpi {dpi} is not allowed; allowed: a whole number in [{lo}, {hi}]")
+
+
 def animate(
     run_dir: str | Path,
     out: str | Path,
@@ -555,15 +577,19 @@ def animate(
     Raises:
         ValueError: Bad arguments, a missing run directory, or MP4 without ffmpeg.
     """
-    if not (isinstance(fps, int) and fps > 0):
-        raise ValueError(f"--fps {fps} is not allowed; allowed: a whole number > 0")
-    if not speed > 0:
-        raise ValueError(f"--speed {speed} is not allowed; allowed: a number > 0")
+    check_options(fps, speed, dpi)
     out = Path(out)
     writer = _writer(out, fps)
     run = load_run(run_dir)
     path = Path(run_dir) / "replay.npz"
     tl = Timeline(run, replay_mod.load(path) if path.is_file() else None)
+    frames = tl.t_end * fps / speed + 2
+    if frames > MAX_FRAMES:
+        raise ValueError(
+            f"--speed {speed:g} would render {frames:.3g} frames for {tl.t_end:g} s simulated at "
+            f"{fps} fps; allowed: at most {MAX_FRAMES:,} frames "
+            f"(--speed >= {tl.t_end * fps / (MAX_FRAMES - 2):.3g})"
+        )
     times = frame_times(tl.t_end, fps, speed)
     scene = _Scene(run, tl, speed, dpi)
     hold = max(1.5, 3 * speed / fps)
