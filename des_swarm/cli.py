@@ -51,8 +51,15 @@ SUMMARY_ROWS = (
 )
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse with a one-line error (no usage block), status 2, like every other bad input."""
+
+    def error(self, message: str):
+        self.exit(EXIT_BAD_INPUT, f"des-swarm: error: {message} (see {self.prog} --help)\n")
+
+
 def _parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(
+    ap = _Parser(
         prog="des-swarm",
         description="Discrete-event simulation of sensor-based multi-agent exploration.",
     )
@@ -312,7 +319,10 @@ def _os_error(exc: OSError) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the console script."""
-    args = _parser().parse_args(argv)
+    try:
+        args = _parser().parse_args(argv)
+    except SystemExit as exc:  # --help, or a malformed command line (one line, status 2)
+        return exc.code if isinstance(exc.code, int) else EXIT_BAD_INPUT
     debug = getattr(args, "debug", False)
     commands = {
         "run": cmd_run,

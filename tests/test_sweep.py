@@ -103,12 +103,17 @@ def test_sweep_resumes_and_counts_every_run_once(tmp_path):
 
 
 def test_a_failing_run_is_recorded_and_the_sweep_goes_on(tmp_path):
-    text = 'replications = 1\n[set]\n"sim.t_max" = 1.0\n[factors]\n"agents.count" = [2, 900]\n'
+    # The second level's first start lies inside the circle at (18, -16): the config is
+    # valid (that needs the world's geometry), the run fails when the world is built.
+    text = (
+        'replications = 1\n[set]\n"sim.t_max" = 1.0\n[factors]\n"agents.start" = '
+        "[[[-40, -40], [40, 40], [0, -40]], [[18, -16], [40, 40], [0, -40]]]\n"
+    )
     runs = sweep(
         experiment.load(write(tmp_path, text)), tmp_path / "o", 1, progress=False, report=False
     )
     assert list(runs.status) == ["ok", "error"]
-    assert "no room to place the agents" in runs.error.iloc[1]
+    assert "inside an obstacle" in runs.error.iloc[1]
 
 
 def test_killed_sweep_resumes_without_duplicates(tmp_path):

@@ -271,7 +271,7 @@ def _param(key: str, value: Any) -> Param:
             raise ConfigError(
                 f"space.{key}: low = {low!r} must be a finite number below high = {high!r}"
             )
-        if step is not None and not (_number(step) and 0 < step <= high - low):
+        if step is not None and not (_number(step) and 0 < step <= (high - low) * (1 + 1e-9)):
             raise ConfigError(
                 f"space.{key}.step = {step!r} is out of range; allowed: a number in "
                 f"(0, high - low = {high - low:g}]"
