@@ -361,7 +361,13 @@ class RadioConfig(_Section):
     """
 
     range: float = _f(40.0, "communication range r_c (m); 0 = no communication", *_nonneg)
-    bandwidth: float = _f(math.inf, "bit rate (bit/s); inf = instantaneous", *_pos, inf=True)
+    bandwidth: float = _f(
+        math.inf,
+        "bit rate (bit/s); inf = instantaneous",
+        lambda x: x >= 1,
+        "a bit rate >= 1 bit/s, or inf",
+        inf=True,
+    )
     latency: float = _dur(0.0, "propagation and processing delay per message (s)", zero=True)
     loss: float = _f(
         0.0, "probability that a receiver loses a message (loss_model 'bernoulli')", *_unit
@@ -865,8 +871,10 @@ def _check_starts(cfg: Config) -> None:
     disc = math.pi * (a.start_separation / 2) ** 2
     # Discs of diameter start_separation around the starts do not overlap: no more of
     # them fit than the densest packing allows (pi / sqrt(12)), plus the area's rim.
+    if disc <= 0:
+        return
     limit = (area + 4 * math.sqrt(area) * a.start_separation) / (disc * math.sqrt(12) / math.pi)
-    if disc > 0 and a.count > max(1.0, limit):
+    if a.count > max(1.0, limit):
         raise ConfigError(
             f"agents.count = {a.count}: that many random starts {a.start_separation:g} m apart "
             f"cannot fit in the {area:g} m^2 area (at most ~{int(max(1, limit))}); allowed: fewer "

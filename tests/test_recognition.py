@@ -45,6 +45,8 @@ def _fine(**kw) -> RecognitionParams:
     skips the sub-centimetre steps these synthetic chains are sampled at.
     """
     return RecognitionParams(min_step=kw.pop("min_step", 1e-3), **kw)
+
+
 Closest = Callable[[np.ndarray], np.ndarray]
 
 
