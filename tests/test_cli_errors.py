@@ -9,6 +9,7 @@ mostly importing pandas) is paid in parallel, not once per case.
 from __future__ import annotations
 
 import dataclasses
+import json
 import os
 import subprocess
 import sys
@@ -180,3 +181,145 @@ def test_keys_lists_every_key(results):
     for row in rows:  # | `key` | `default` | meaning |
         cells = [c.strip() for c in row.strip("|").split(" | ")]
         assert len(cells) == 3 and all(cells), row
+
+
+# Run folders, failures of the surroundings, internal errors (issue: nothing lost, nothing
+# confusing). In-process, tiny runs.
+
+
+def _main(argv, capsys):
+    capsys.readouterr()
+    rc = cli.main(argv)
+    c = capsys.readouterr()
+    return rc, c.out, c.err
+
+
+def _one_line(err: str) -> str:
+    lines = err.strip().splitlines()
+    assert len(lines) == 1, err
+    assert "Traceback" not in err
+    return lines[0]
+
+
+RUN = ["run", *QUICK]
+
+
+def test_out_empty_string_is_refused_and_writes_nothing(tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "config.toml").write_text("mine")
+    rc, _, err = _main([*RUN, "--out", ""], capsys)
+    assert rc == 2 and "--out ''" in _one_line(err)
+    assert (tmp_path / "config.toml").read_text() == "mine"
+
+
+def test_out_naming_a_file_is_refused_before_the_run(tmp_path, capsys, monkeypatch):
+    target = tmp_path / "afile"
+    target.write_text("x")
+    ran = []
+    monkeypatch.setattr("des_swarm.sim.simulation.Simulation.run", lambda self: ran.append(1))
+    rc, _, err = _main([*RUN, "--out", str(target)], capsys)
+    assert rc == 2 and "is a file" in _one_line(err)
+    assert ran == []  # checked before any simulation
+
+
+def test_a_folder_that_is_not_a_run_is_refused_even_with_force(tmp_path, capsys):
+    mine = tmp_path / "mine"
+    mine.mkdir()
+    (mine / "notes.txt").write_text("keep me")
+    for extra in ([], ["--force"]):
+        rc, _, err = _main([*RUN, "--out", str(mine), *extra], capsys)
+        assert rc == 2 and "not a des_swarm run (notes.txt)" in _one_line(err)
+    assert [p.name for p in mine.iterdir()] == ["notes.txt"]
+
+
+def test_replacing_a_named_run_needs_force_and_leaves_none_of_the_old_files(tmp_path, capsys):
+    out = tmp_path / "r"
+    assert _main([*RUN, "--set", "metrics.replay_period=0.1", "--out", str(out)], capsys)[0] == 0
+    assert (out / "replay.npz").is_file()
+    rc, _, err = _main([*RUN, "--seed", "1", "--out", str(out)], capsys)
+    assert rc == 2 and "--force" in _one_line(err)
+    assert json.loads((out / "summary.json").read_text())["seed"] == 0  # untouched
+    assert _main([*RUN, "--seed", "1", "--out", str(out), "--force"], capsys)[0] == 0
+    assert json.loads((out / "summary.json").read_text())["seed"] == 1
+    assert not (out / "replay.npz").exists()  # the old run's file is gone
+    assert [p.name for p in tmp_path.iterdir()] == ["r"]  # no temporary folder left
+
+
+def test_the_default_scratch_folder_is_simply_replaced(tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    quick = ["run", "--quiet", "--no-figures", "--set", "sim.t_max=0.2"]
+    assert _main([*quick, "--set", "metrics.replay_period=0.1"], capsys)[0] == 0
+    assert _main([*quick, "--seed", "2"], capsys)[0] == 0
+    latest = tmp_path / "runs" / "latest"
+    assert json.loads((latest / "summary.json").read_text())["seed"] == 2
+    assert not (latest / "replay.npz").exists()
+
+
+def test_snapshots_out_of_range_are_refused(tmp_path, capsys):
+    rc, _, err = _main([*RUN, "--snapshots", "-1", "--out", str(tmp_path / "o")], capsys)
+    assert rc == 2 and "metrics.snapshots[0]" in _one_line(err)
+
+
+def test_a_scenario_that_is_not_utf8_is_one_line(tmp_path, capsys):
+    f = tmp_path / "latin1.toml"
+    f.write_bytes(b"[sim]\nt_max = 1.0\n# caf\xe9\n")
+    rc, _, err = _main(["run", str(f), "--quiet", "--out", str(tmp_path / "o")], capsys)
+    assert rc == 2 and "not UTF-8" in _one_line(err) and "latin1.toml" in err
+
+
+def test_a_directory_as_scenario_is_one_line(tmp_path, capsys):
+    rc, _, err = _main(["run", str(tmp_path), "--quiet", "--out", str(tmp_path / "o")], capsys)
+    assert rc == 2 and "is a directory" in _one_line(err)
+
+
+def test_argparse_errors_are_one_line(capsys):
+    rc, _, err = _main(["run", "--seed", "abc"], capsys)
+    assert rc == 2 and _one_line(err).startswith("des-swarm: error: argument --seed")
+
+
+def test_an_io_failure_is_one_line_and_exit_1(tmp_path, capsys, monkeypatch):
+    def full(*args, **kwargs):
+        raise OSError(28, "No space left on device", "maps.npz")
+
+    monkeypatch.setattr("des_swarm.results.output._write_files", full)
+    rc, _, err = _main([*RUN, "--out", str(tmp_path / "o")], capsys)
+    assert rc == 1 and "No space left on device: maps.npz" in _one_line(err)
+    assert not (tmp_path / "o").exists()
+    assert [p.name for p in tmp_path.iterdir()] == []  # the temporary folder is gone too
+
+
+def test_an_interrupt_is_one_line_and_exit_130(tmp_path, capsys, monkeypatch):
+    def interrupted(self):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr("des_swarm.sim.simulation.Simulation.run", interrupted)
+    rc, _, err = _main([*RUN, "--out", str(tmp_path / "o")], capsys)
+    assert rc == 130 and _one_line(err) == "des-swarm: interrupted"
+
+
+def test_an_internal_error_is_one_line_with_the_traceback_in_a_file(tmp_path, capsys, monkeypatch):
+    def bug(self):
+        raise ZeroDivisionError("a bug")
+
+    monkeypatch.setattr("des_swarm.sim.simulation.Simulation.run", bug)
+    monkeypatch.setenv("TMPDIR", str(tmp_path))
+    monkeypatch.setattr("tempfile.tempdir", None)
+    rc, _, err = _main([*RUN, "--out", str(tmp_path / "o")], capsys)
+    line = _one_line(err)
+    assert rc == 1 and "internal error: ZeroDivisionError: a bug" in line and "--debug" in line
+    logs = list(tmp_path.glob("des-swarm-*.log"))
+    assert len(logs) == 1 and logs[0].name in line
+    assert "Traceback" in logs[0].read_text() and "ZeroDivisionError" in logs[0].read_text()
+    with pytest.raises(ZeroDivisionError):  # --debug: the traceback itself
+        cli.main([*RUN, "--out", str(tmp_path / "o"), "--debug"])
+
+
+def test_unstable_dt_is_refused_and_allow_unstable_warns_in_one_line(tmp_path, capsys):
+    dt = ["--set", "sim.dt=0.05", "--set", "sim.control_period=0.05"]
+    rc, _, err = _main([*RUN, *dt, "--out", str(tmp_path / "a")], capsys)
+    assert rc == 2 and "stability bound" in _one_line(err)
+    rc, _, err = _main(
+        [*RUN, *dt, "--set", "sim.allow_unstable=true", "--out", str(tmp_path / "b")], capsys
+    )
+    assert rc == 0
+    assert _one_line(err).startswith("des-swarm: warning: sim.dt = 0.05 is beyond")
