@@ -360,12 +360,17 @@ class RadioConfig(_Section):
     ``mtu`` apply with every loss model.
     """
 
-    range: float = _f(40.0, "communication range r_c (m); 0 = no communication", *_nonneg)
+    range: float = _f(
+        40.0,
+        "communication range r_c (m); 0 = no communication, inf = everyone",
+        *_nonneg,
+        inf=True,
+    )
     bandwidth: float = _f(
         math.inf,
         "bit rate (bit/s); inf = instantaneous",
-        lambda x: x >= 1,
-        "a bit rate >= 1 bit/s, or inf",
+        lambda x: x >= 1e-3,
+        "a bit rate >= 0.001 bit/s, or inf",
         inf=True,
     )
     latency: float = _dur(0.0, "propagation and processing delay per message (s)", zero=True)
@@ -513,8 +518,8 @@ def _check_faults(cfg: Config) -> None:
                 )
             if not (t >= 0 and (t == math.inf or _time_ok(t))):
                 raise ConfigError(
-                    f"{key} = [{agent}, {t:g}] has an invalid t; allowed: 0 <= t <= "
-                    f"{MAX_DURATION:g} (s), or inf (never)"
+                    f"{key} = [{agent}, {t:g}] has an invalid t; allowed: t >= 0 (s), at most "
+                    f"{MAX_DURATION:g}, or inf (never)"
                 )
             if agent in seen:
                 raise ConfigError(
@@ -643,10 +648,12 @@ def _check_field(tp: Any, meta: Mapping[str, Any], value: Any, key: str) -> Any:
     Used by the loader (with the dotted key of the file) and by every section's
     ``__post_init__`` (built from Python), so both refuse the same values.
     """
+    raw = value
     value = _coerce(tp, value, key, bool(meta.get("inf")), meta.get("allowed", ""))
     check = meta.get("check")
     if check is not None and value is not None and not check(value):
-        raise ConfigError(f"{key} = {_val(value)} is out of range; allowed: {meta['allowed']}")
+        shown = _val(raw if isinstance(raw, int | float) and not isinstance(raw, bool) else value)
+        raise ConfigError(f"{key} = {shown} is out of range; allowed: {meta['allowed']}")
     return value
 
 

@@ -202,7 +202,7 @@ BAD = [
     ({"radio.loss": -0.1}, ["radio.loss", "[0, 1]"]),
     ({"radio.latency": -0.5}, ["radio.latency", "0 or a duration in [1e-06"]),
     ({"radio.latency": math.nan}, ["radio.latency", "nan"]),
-    ({"radio.bandwidth": 0.0}, ["radio.bandwidth", "> 0"]),
+    ({"radio.bandwidth": 0.0}, ["radio.bandwidth", ">= 0.001"]),
     ({"radio.queue_capacity": 0}, ["radio.queue_capacity", ">= 1"]),
     ({"control.h_alpha": 1.0}, ["control.h_alpha", "(0, 0.999]"]),
     ({"control.h_beta": 0.0}, ["control.h_beta", "(0, 0.999]"]),

@@ -147,10 +147,10 @@ def test_gains_default_c2_is_two_sqrt_c1():
 
 
 def test_gains_honour_explicit_c2_and_follow_c1():
-    g = Gains.from_config(ControlConfig(c1_alpha=25.0, c2_alpha=1.5, c2_gamma=0.0))
+    g = Gains.from_config(ControlConfig(c1_alpha=25.0, c2_alpha=1.5, c2_gamma=0.5))
     assert g.c2_alpha == 1.5
     assert g.c2_beta == pytest.approx(2 * math.sqrt(60.0))
-    assert g.c2_gamma == 0.0
+    assert g.c2_gamma == 0.5
     g = Gains.from_config(ControlConfig(c1_beta=16.0, adjacency_range=20.0))
     assert g.c2_beta == pytest.approx(8.0)
     assert g.r_alpha == pytest.approx(sigma_norm_scalar(20.0, 0.08))
