@@ -25,7 +25,7 @@ and its run is redone.
 
 A sweep directory belongs to one experiment: sweeping a different one into it
 (other factors, levels, fixed settings, scenario, seed, design or metrics;
-the number of replications may change) is refused, naming the difference, and
+the number of replications and the name may change) is refused, naming the difference, and
 a non-empty folder that is not a sweep is refused too. Local pool workers die
 with the driver, even when it is killed with SIGKILL (``PR_SET_PDEATHSIG`` on
 Linux, and a watchdog thread that polls the parent elsewhere).
@@ -246,8 +246,9 @@ SWEEP_ENTRIES = frozenset(
 )
 """What a sweep or tuning directory may hold (anything else: the folder is someone's)."""
 
-MAY_CHANGE = ("replications",)
-"""Experiment keys that may differ when resuming: run ids are hashes of each run's config."""
+MAY_CHANGE = ("replications", "name")
+"""Experiment keys that may differ when resuming: run ids are hashes of each run's config
+(more replications add runs), and the name only labels the report."""
 
 
 def claim(
@@ -305,7 +306,7 @@ def _first_difference(
 ) -> tuple[str, str, str] | None:
     """(dotted key, old value, new value) of the first difference, or None."""
     if isinstance(old, dict) and isinstance(new, dict):
-        for k in sorted(set(old) | set(new)):
+        for k in [*new, *(k for k in old if k not in new)]:  # in the order of the file
             key = f"{prefix}{k}"
             if key in skip:
                 continue

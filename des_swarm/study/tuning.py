@@ -355,7 +355,7 @@ def tune(
 ) -> pd.DataFrame:
     """Search every profile, evaluate the best on held-out seeds, write the report; trials table."""
     out = Path(out)
-    claim(out, tuning.to_dict(), "tuning.toml", "tuning", may_change=())
+    claim(out, tuning.to_dict(), "tuning.toml", "tuning", may_change=("name",))
     if scheduler is not None:
         check_scheduler(scheduler)
     out.mkdir(parents=True, exist_ok=True)
