@@ -824,13 +824,18 @@ def _check_times(cfg: Config) -> None:
         )
     bound = stability_bound(cfg.control)
     if sim.dt >= bound:
+        c = cfg.control
+        gains = ", ".join(
+            f"{name} = {getattr(c, name):g}" for name in ("c1_alpha", "c1_beta", "c1_gamma")
+        )
         text = (
-            f"sim.dt = {_val(sim.dt)} is beyond the stability bound {bound:.4g} s of the "
-            "semi-implicit Euler step for these control gains"
+            f"sim.dt = {_val(sim.dt)} is beyond the stability bound {bound:.6g} s of the "
+            f"semi-implicit Euler step for the gains control.{gains} (c2_alpha, c2_beta, "
+            "c2_gamma, d_a, d_o, h_alpha, h_beta, epsilon count too)"
         )
         if not sim.allow_unstable:
             raise ConfigError(
-                f"{text}; allowed: sim.dt < {bound:.4g} (or sim.allow_unstable = true)"
+                f"{text}; allowed: sim.dt < {bound:.6g} (or sim.allow_unstable = true)"
             )
         warnings.warn(
             f"{text}; running anyway (sim.allow_unstable = true)", UnstableStepWarning, stacklevel=2

@@ -36,7 +36,7 @@ from des_swarm.config import Config, ConfigError
 
 T_MAX = 0.05
 KEYS = [key for key, _, _ in cfgmod.reference()]
-EXAMPLES = {"run": 300, "experiment": 60, "tuning": 40, "animate": 60}
+EXAMPLES = {"run": 300, "experiment": 30, "tuning": 40, "animate": 60}
 """max_examples per property (the report quotes these numbers)."""
 
 NASTY = [

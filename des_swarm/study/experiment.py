@@ -229,7 +229,15 @@ def from_dict(data: dict[str, Any], root: Path = Path("."), name: str = "experim
     fixed = _table(data, "set")
     factors = _table(data, "factors")
     for key, tables in _table(data, "profiles").items():  # labels -> profile tables
-        by_label = {t.get("label"): t for t in tables} if isinstance(tables, list) else {}
+        if not (
+            isinstance(tables, list)
+            and all(isinstance(t, dict) and isinstance(t.get("label"), str) for t in tables)
+        ):
+            raise ConfigError(
+                f"profiles.{key} = {tables!r}: allowed: a list of tables, each with a string "
+                "'label'"
+            )
+        by_label = {t["label"]: t for t in tables}
         if key in factors and all(isinstance(v, str) and v in by_label for v in factors[key]):
             factors[key] = [by_label[v] for v in factors[key]]
     if not factors:
