@@ -310,6 +310,10 @@ class CircumnavigationConfig(_Section):
     stall_speed: float = _f(0.5, "speed (m/s) below which a circumnavigating agent stalls", *_pos)
 
 
+CORNER_MIN_TURN_DEG = 20.0
+"""A turn between difference vectors from this (deg) on is a corner, not a curve step."""
+
+
 @dataclass(frozen=True)
 class RecognitionConfig(_Section):
     """Obstacle recognition, Sec. 4.3 and Appendix A."""
@@ -338,7 +342,11 @@ class RecognitionConfig(_Section):
         0.5, "difference vectors closer than this are one side (deg)", *_pos
     )
     curve_min_turn_deg: float = _f(
-        0.02, "a turn above this between difference vectors counts as curving (deg)", *_pos
+        0.02,
+        "a turn above this between difference vectors counts as curving (deg)",
+        lambda x: 0 < x < CORNER_MIN_TURN_DEG,
+        f"a number in (0, {CORNER_MIN_TURN_DEG:g}) (turns from {CORNER_MIN_TURN_DEG:g} deg on "
+        "are corners)",
     )
     max_step: float = _f(
         math.inf,
@@ -879,6 +887,13 @@ def _check_starts(cfg: Config) -> None:
             seen[p] = i
         return
     w = cfg.world
+    half = min(w.x_range[1] - w.x_range[0], w.y_range[1] - w.y_range[0]) / 2
+    if not a.start_clearance < half:
+        raise ConfigError(
+            f"agents.start_clearance = {_val(a.start_clearance)} leaves no room for random starts "
+            f"in the area (world.x_range, world.y_range); allowed: less than {half:g} (half its "
+            "smaller side)"
+        )
     area = (w.x_range[1] - w.x_range[0]) * (w.y_range[1] - w.y_range[0])
     disc = math.pi * (a.start_separation / 2) ** 2
     # Discs of diameter start_separation around the starts do not overlap: no more of

@@ -179,13 +179,36 @@ def test_run_refuses_or_completes_for_nasty_values_of_every_key(key, tmp_path, c
         _check_run(key, value, tmp_path, capsys)
 
 
+DEFAULTS = Config().to_dict()
+
+
+def _near_default(key: str) -> st.SearchStrategy:
+    """Values near the key's default (scaled, shifted, negated): often valid, often at an edge."""
+    section, _, name = key.partition(".")
+    default = DEFAULTS[section].get(name)
+    if isinstance(default, bool) or default is None:
+        return st.booleans() | st.floats(min_value=0.0, max_value=100.0)
+    if isinstance(default, int):
+        return st.integers(min_value=-3, max_value=12).map(lambda k: default + k)
+    if isinstance(default, float):
+        if not math.isfinite(default):
+            return st.sampled_from([0.0, 1.0, 1e3, 1e6, math.inf, -math.inf])
+        factors = st.sampled_from([0.0, 1e-6, 0.1, 0.5, 0.99, 1.0, 1.01, 2.0, 10.0, 1e3, -1.0])
+        return factors.map(lambda f: default * f if default else f)
+    if isinstance(default, str):
+        return st.sampled_from([default, default.upper(), "", "none"])
+    return st.just(default) | st.lists(st.just(default), max_size=2)
+
+
 @settings(
     max_examples=EXAMPLES["run"],
     deadline=None,
     suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow],
 )
-@given(key=st.sampled_from(KEYS), value=toml_values)
-def test_run_refuses_or_completes_for_any_value(key, value, tmp_path, capsys):
+@given(data=st.data())
+def test_run_refuses_or_completes_for_any_value(data, tmp_path, capsys):
+    key = data.draw(st.sampled_from(KEYS), label="key")
+    value = data.draw(toml_values | _near_default(key), label="value")
     _check_run(key, value, tmp_path, capsys)
 
 

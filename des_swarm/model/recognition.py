@@ -28,6 +28,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..config import CORNER_MIN_TURN_DEG
 from ..config import RecognitionConfig as _RC
 
 __all__ = [
@@ -58,7 +59,7 @@ class RecognitionParams:
     min_side_points: int = 3  # consecutive identical difference vectors needed to count as a side
     circle_transitions: int = 3  # quadrant transitions that complete a circle (paper: 3)
     curve_min_turn_deg: float = _RC.curve_min_turn_deg  # a turn above this is non-zero
-    corner_min_turn_deg: float = 20.0  # turns at/above this are jumps (corners), not curve steps
+    corner_min_turn_deg: float = CORNER_MIN_TURN_DEG  # turns from this on are corners (jumps)
     curve_min_steps: int = 4  # consecutive same-sign non-zero sub-jump turns = evidence of a curve
     circle_min_rotation_deg: float = _RC.circle_min_rotation_deg  # tangent rotation for a circle
     circle_center: str = "paper"  # "paper": step-4 case rule; "axes": x/y from x/y-extrema
