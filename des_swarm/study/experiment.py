@@ -249,7 +249,7 @@ def from_dict(data: dict[str, Any], root: Path = Path("."), name: str = "experim
             raise ConfigError(
                 f"factors.{key} = {levels!r}: allowed: a non-empty list of levels, e.g. [0, 10, 40]"
             )
-        if len({json.dumps(v, sort_keys=True) for v in levels}) != len(levels):
+        if len({json.dumps(v, sort_keys=True, default=str) for v in levels}) != len(levels):
             raise ConfigError(f"factors.{key} = {levels!r} repeats a level")
         tables = [isinstance(v, dict) for v in levels]
         if any(tables) and not all(tables):
