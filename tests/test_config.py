@@ -8,6 +8,7 @@ import re
 import tomllib
 import typing
 
+import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -26,6 +27,7 @@ from des_swarm.config import (
     load,
     parse_overrides,
     parse_value,
+    polygon_defects,
     reference,
     stability_bound,
 )
@@ -284,12 +286,28 @@ BAD_OBSTACLES = [
         ["world.obstacles[1]", "outside the area"],
     ),
     (
-        [{"kind": "polygon", "vertices": [[0, 0], [4, 0], [2, 1], [4, 4], [0, 4]]}],
-        ["world.obstacles[0].vertices", "not a convex polygon"],
+        [CIRCLE_OK, {"kind": "polygon", "vertices": [[0, 0], [4, 4], [4, 0], [0, 4]]}],
+        ["world.obstacles[1].vertices", "not a simple polygon", "edges 0 and 2 meet"],
     ),
     (
-        [{"kind": "polygon", "vertices": [[0, 0], [2, 0], [4, 0], [2, 3]]}],
-        ["world.obstacles[0].vertices", "convex"],
+        [{"kind": "polygon", "vertices": [[0, 0], [4, 0], [4, 0], [0, 4]]}],
+        ["world.obstacles[0].vertices", "edge 1 has zero length"],
+    ),
+    (
+        [{"kind": "polygon", "vertices": [[0, 0], [4, 0], [2, 2], [4, 4], [0, 4], [2, 2]]}],
+        ["world.obstacles[0].vertices", "vertices 2 and 5 coincide"],
+    ),
+    (
+        [{"kind": "polygon", "vertices": [[0, 0], [4, 0], [2, 0], [0, 4]]}],
+        ["world.obstacles[0].vertices", "edges 0 and 1 overlap"],
+    ),
+    (
+        [{"kind": "polygon", "vertices": [[0, 0], [1, 1], [2, 2]]}],
+        ["world.obstacles[0].vertices", "overlap"],
+    ),
+    (
+        [{"kind": "polygon", "vertices": [[0, 0], [10, 0], [10, 10], [5, 0], [0, 10]]}],
+        ["world.obstacles[0].vertices", "edges 0 and 2 meet"],
     ),
     (
         [{"kind": "polygon", "vertices": [[0, 0], [4, 0]]}],
@@ -347,8 +365,31 @@ def test_self_intersecting_star_is_refused():
         [5 * math.cos(2 * math.pi * k / 5), 5 * math.sin(2 * math.pi * k / 5)]
         for k in (0, 2, 4, 1, 3)
     ]
-    with pytest.raises(ConfigError, match="convex"):
+    with pytest.raises(ConfigError, match=r"obstacles\[0\].*not a simple polygon.*edges 0 and 2"):
         Config().replace({"world.obstacles": [{"kind": "polygon", "vertices": star}]})
+
+
+NONCONVEX_OK = {
+    "notch": [[0, 0], [4, 0], [2, 1], [4, 4], [0, 4]],
+    "straight vertex": [[0, 0], [2, 0], [4, 0], [2, 3]],
+    "L": [[0, 0], [10, 0], [10, 4], [4, 4], [4, 10], [0, 10]],
+    "U": [[0, 0], [12, 0], [12, 10], [8, 10], [8, 3], [4, 3], [4, 10], [0, 10]],
+    "simple star": [
+        [
+            (5 if k % 2 else 2) * math.cos(math.pi * k / 5),
+            (5 if k % 2 else 2) * math.sin(math.pi * k / 5),
+        ]
+        for k in range(10)
+    ],
+}
+
+
+@pytest.mark.parametrize("name", NONCONVEX_OK)
+def test_simple_polygons_are_accepted_in_either_orientation(name):
+    verts = NONCONVEX_OK[name]
+    for v in (verts, verts[::-1]):
+        cfg = Config().replace({"world.obstacles": [{"kind": "polygon", "vertices": v}]})
+        assert cfg.world.obstacles[0].vertices == tuple(tuple(map(float, p)) for p in v)
 
 
 def test_negative_seed_is_refused():
@@ -535,3 +576,22 @@ def test_recognition_min_step_has_one_default():
     assert RecognitionParams().min_step == RecognitionConfig().min_step == 0.05
     for name in ("straight_tol_deg", "curve_min_turn_deg", "circle_min_rotation_deg", "max_step"):
         assert getattr(RecognitionParams(), name) == getattr(RecognitionConfig(), name)
+
+
+@settings(max_examples=50, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), n=st.integers(5, 30))
+def test_random_simple_polygons_pass_and_reordered_convex_ones_fail(seed, n):
+    rng = np.random.default_rng(seed)
+    a = np.sort(rng.uniform(0, 2 * math.pi, n))
+    a = a[np.diff(np.concatenate([a, [a[0] + 2 * math.pi]])) > 1e-2]
+    gaps = np.diff(np.concatenate([a, [a[0] + 2 * math.pi]]))
+    if len(a) < 5 or gaps.max() >= math.pi - 1e-2:
+        return  # sorted by angle round the origin is simple only when every gap is < pi
+    r = rng.uniform(3.0, 20.0, len(a))
+    star_shaped = np.column_stack([r * np.cos(a), r * np.sin(a)]).round(6)
+    assert polygon_defects(tuple(map(tuple, star_shaped))) == []
+    convex = np.column_stack([20 * np.cos(a), 20 * np.sin(a)])
+    swapped = convex.copy()
+    swapped[[0, 2]] = swapped[[2, 0]]  # points in convex position: only the hull order is simple
+    found = polygon_defects(tuple(map(tuple, swapped)))
+    assert found and all("meet" in f for f in found)
