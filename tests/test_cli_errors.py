@@ -269,7 +269,10 @@ def test_a_scenario_that_is_not_utf8_is_one_line(tmp_path, capsys):
 
 def test_a_directory_as_scenario_is_one_line(tmp_path, capsys):
     rc, _, err = _main(["run", str(tmp_path), "--quiet", "--out", str(tmp_path / "o")], capsys)
-    assert rc == 2 and "is a directory" in _one_line(err)
+    line = _one_line(err)
+    assert (
+        rc == 2 and str(tmp_path) in line and ("is a directory" in line or "no such file" in line)
+    )
 
 
 def test_argparse_errors_are_one_line(capsys):

@@ -133,7 +133,9 @@ class Store:
         if not wanted:
             return found
         for path in sorted(self.dir.glob("*.json")):
-            rec = json.loads(path.read_text())
+            rec = None if ".corrupt-" in path.name else self._load(path)
+            if rec is None:
+                continue
             spec = wanted.get(rec.get("config_hash", rec.get("run_id")))
             if spec is None or rec.get("status") != "ok" or rec["run_id"] == spec.run_id:
                 continue
@@ -164,7 +166,10 @@ class Store:
 
     def record(self, run_id: str) -> dict[str, Any] | None:
         """The stored record of a run, if any; a corrupt one is moved aside and counts as none."""
-        path = self.dir / f"{self._id(run_id)}.json"
+        return self._load(self.dir / f"{self._id(run_id)}.json")
+
+    def _load(self, path: Path) -> dict[str, Any] | None:
+        """A record file's contents; a corrupt one is moved aside (reported) and gives None."""
         if not path.is_file():
             return None
         try:
