@@ -413,10 +413,13 @@ class RecognitionConfig(_Section):
         "obstacle's contour; false: each agent uses its own points",
     )
     boundary_spacing: float = _f(
-        0.25, "lattice (m) on which boundary points are stored and sent once", *_pos
+        0.25,
+        "lattice (m) on which boundary points are stored and sent once",
+        lambda x: x >= 1e-3,
+        "a spacing >= 0.001 m (points are keyed by lattice index)",
     )
-    boundary_period: float = _f(
-        1.0, "period (s) of boundary messages and of the hull and arc fills", *_pos
+    boundary_period: float = _dur(
+        1.0, "period (s) of boundary messages and of the hull and arc fills"
     )
 
 
