@@ -129,12 +129,16 @@ def sweep(
     )
 
 
-def write_run(result: Result, out: str | Path, figures: bool = True) -> Path:
-    """Write a run's directory: its records, maps, summary and (by default) its figures."""
+def write_run(result: Result, out: str | Path, figures: bool = True, replace: bool = True) -> Path:
+    """Write a run's directory: its records, maps, summary and (by default) its figures.
+
+    The directory is written whole or not at all; ``replace=False`` refuses to
+    replace an earlier run, and a folder that is not a run is always refused.
+    """
     from .results import output as _output
 
     if not figures:
-        return _output.write_run(result, out)
+        return _output.write_run(result, out, replace=replace)
     from .viz.plotting import plot_run
 
-    return _output.write_run(result, out, figures=plot_run)
+    return _output.write_run(result, out, figures=plot_run, replace=replace)

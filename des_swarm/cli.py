@@ -1,22 +1,36 @@
 """The ``des-swarm`` command line.
 
-Bad input (unknown key, wrong type, out-of-range value, malformed TOML,
-obstacle outside the area, no room for the agents) prints one line naming
-the key, the value and what is allowed, and exits with status 2, without a
-traceback.
+Bad input (unknown key, wrong type, out-of-range value, malformed or
+non-UTF-8 TOML, obstacle outside the area, no room for the agents, an
+output folder that cannot take the run) prints one line naming the key, the
+value and what is allowed, and exits with status 2, without a traceback;
+every such check that needs no simulation is made before one starts.
+Expected failures of the surroundings (I/O, permissions, an unreachable
+scheduler) print one line and exit 1; Ctrl-C exits 130. Anything else is a
+bug: one line says where the full traceback was written (``--debug`` shows
+it instead), and the exit status is 1.
 """
 
 from __future__ import annotations
 
 import argparse
+import datetime
+import os
 import sys
+import tempfile
+import traceback
+import warnings
 from pathlib import Path
 
 from . import catalog
-from .config import ConfigError, load, parse_overrides, reference
+from .config import ConfigError, ExternalError, load, parse_overrides, reference
 from .provenance import describe
 
 EXIT_BAD_INPUT = 2
+EXIT_FAILURE = 1
+EXIT_INTERRUPTED = 130
+DEFAULT_OUT = "runs/latest"
+"""The scratch directory of ``des-swarm run``: replaced by the next run without --force."""
 
 SUMMARY_ROWS = (
     ("seed", "{}"),
@@ -39,8 +53,15 @@ SUMMARY_ROWS = (
 )
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse with a one-line error (no usage block), status 2, like every other bad input."""
+
+    def error(self, message: str):
+        self.exit(EXIT_BAD_INPUT, f"des-swarm: error: {message} (see {self.prog} --help)\n")
+
+
 def _parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(
+    ap = _Parser(
         prog="des-swarm",
         description="Discrete-event simulation of sensor-based multi-agent exploration.",
     )
@@ -56,7 +77,14 @@ def _parser() -> argparse.ArgumentParser:
         f"shipped: {', '.join(catalog.names('scenario'))})",
     )
     run.add_argument("--seed", type=int, default=None, help="seed (default: sim.seed, 0)")
-    run.add_argument("--out", default="runs/latest", help="output directory (default: runs/latest)")
+    run.add_argument(
+        "--out",
+        default=DEFAULT_OUT,
+        help=f"output directory (default: {DEFAULT_OUT}, replaced by every run)",
+    )
+    run.add_argument(
+        "--force", action="store_true", help="replace an earlier run in the --out directory"
+    )
     run.add_argument(
         "--set",
         dest="overrides",
@@ -82,7 +110,7 @@ def _parser() -> argparse.ArgumentParser:
     sw.add_argument(
         "--parquet", action="store_true", help="also write runs.parquet and timeseries.parquet"
     )
-    sw.add_argument("--workers", type=int, default=2, help="parallel runs (default 2)")
+    sw.add_argument("--workers", type=int, default=None, help="parallel runs (default 2)")
     sw.add_argument("--scheduler", help="address of a Dask scheduler, e.g. tcp://host:8786")
     sw.add_argument(
         "--dask-local", action="store_true", help="start a dask.distributed LocalCluster"
@@ -95,7 +123,7 @@ def _parser() -> argparse.ArgumentParser:
     )
     tn.add_argument("--out", required=True, help="output directory (reuse it to resume)")
     _study_options(tn)
-    tn.add_argument("--workers", type=int, default=2, help="parallel runs (default 2)")
+    tn.add_argument("--workers", type=int, default=None, help="parallel runs (default 2)")
     tn.add_argument("--scheduler", help="address of a Dask scheduler")
     tn.add_argument("--dask-local", action="store_true", help="start a dask LocalCluster")
     tn.add_argument("--quiet", action="store_true", help="no progress lines")
@@ -126,6 +154,10 @@ def _parser() -> argparse.ArgumentParser:
     st.add_argument("--scheduler", help="address of a Dask scheduler")
     st.add_argument("--dask-local", action="store_true", help="start a dask LocalCluster")
     st.add_argument("--quiet", action="store_true", help="no progress bars")
+    for p in sub.choices.values():
+        p.add_argument(
+            "--debug", action="store_true", help="show the full traceback of an internal error"
+        )
     return ap
 
 
@@ -168,6 +200,7 @@ def _fmt(value, pattern: str) -> str:
 def cmd_run(args: argparse.Namespace) -> int:
     """``des-swarm run``."""
     from . import write_run
+    from .results.output import check_run_dir
     from .sim.simulation import Simulation
 
     overrides = parse_overrides(args.overrides)
@@ -181,9 +214,11 @@ def cmd_run(args: argparse.Namespace) -> int:
             ) from None
     scenario = catalog.resolve(args.scenario, "scenario") if args.scenario else None
     cfg = load(scenario, overrides)
+    replace = args.force or args.out == DEFAULT_OUT
+    _checked(check_run_dir, args.out, replace)  # before the simulation, not after it
     sim = Simulation(cfg, seed=args.seed, progress=not args.quiet)
     result = sim.run()
-    out = write_run(result, Path(args.out), figures=not args.no_figures)
+    out = _checked(write_run, result, Path(args.out), figures=not args.no_figures, replace=replace)
     width = max(len(k) for k, _ in SUMMARY_ROWS)
     for key, pattern in SUMMARY_ROWS:
         print(f"  {key:<{width}}  {_fmt(result.summary[key], pattern)}")
@@ -196,13 +231,14 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     from .study import experiment
     from .study.sweep import sweep
 
+    workers = _workers(args)
     exp = experiment.load(
         args.experiment, parse_overrides(args.overrides), _replications(args.replications)
     )
     runs = sweep(
         exp,
         args.out,
-        workers=args.workers,
+        workers=workers,
         scheduler=args.scheduler,
         dask_local=args.dask_local,
         progress=not args.quiet,
@@ -215,17 +251,46 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     return 0 if counts.get("ok", 0) == len(runs) else 1
 
 
+def _workers(args: argparse.Namespace) -> int:
+    """--workers >= 1, and not next to --scheduler (whose cluster has its own); syntax checked."""
+    from .study.sweep import check_scheduler
+
+    if args.workers is not None and args.workers < 1:
+        raise ConfigError(f"--workers {args.workers} is out of range; allowed: an integer >= 1")
+    if args.scheduler is not None:
+        check_scheduler(args.scheduler)
+        if args.workers is not None:
+            raise ConfigError(
+                f"--workers {args.workers} has no effect with --scheduler (the cluster's "
+                "workers run the runs); allowed: one or the other"
+            )
+        if args.dask_local:
+            raise ConfigError("--dask-local and --scheduler exclude each other; allowed: one")
+    return 2 if args.workers is None else args.workers
+
+
+def _checked(fn, *args, **kwargs):
+    """Call ``fn``; a ValueError (a directory or option it refuses) is bad input."""
+    try:
+        return fn(*args, **kwargs)
+    except ConfigError:
+        raise
+    except ValueError as exc:
+        raise ConfigError(str(exc)) from None
+
+
 def cmd_tune(args: argparse.Namespace) -> int:
     """``des-swarm tune``."""
     from .study import tuning
 
+    workers = _workers(args)
     spec = tuning.load(
         args.tuning, parse_overrides(args.overrides), _replications(args.replications)
     )
     tuning.tune(
         spec,
         args.out,
-        workers=args.workers,
+        workers=workers,
         scheduler=args.scheduler,
         dask_local=args.dask_local,
         progress=not args.quiet,
@@ -305,9 +370,44 @@ def cmd_keys(args: argparse.Namespace) -> int:
     return 0
 
 
+def _warning_line(message, category, filename, lineno, file=None, line=None):
+    """Warnings as one ``des-swarm: warning:`` line on stderr, without source location."""
+    print(f"des-swarm: warning: {message}", file=sys.stderr)
+
+
+def _internal_error(exc: BaseException) -> int:
+    """One line for a bug, the full traceback in a file; exit status 1."""
+    stamp = datetime.datetime.now().strftime("%Y%m%d-%H%M%S")
+    text = "".join(traceback.format_exception(exc))
+    where = None
+    try:
+        fd, where = tempfile.mkstemp(prefix=f"des-swarm-{stamp}-", suffix=".log")
+        with os.fdopen(fd, "w") as f:
+            f.write(text)
+    except OSError:
+        where = None
+    said = f"{type(exc).__name__}: {exc}".splitlines()[0][:300]
+    hint = f"full traceback in {where}" if where else "the traceback could not be saved"
+    print(
+        f"des-swarm: internal error: {said} ({hint}; rerun with --debug to see it here)",
+        file=sys.stderr,
+    )
+    return EXIT_FAILURE
+
+
+def _os_error(exc: OSError) -> str:
+    what = exc.strerror or str(exc)
+    name = exc.filename if exc.filename is not None else ""
+    return f"{what}: {name}" if name else what
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the console script."""
-    args = _parser().parse_args(argv)
+    try:
+        args = _parser().parse_args(argv)
+    except SystemExit as exc:  # --help, or a malformed command line (one line, status 2)
+        return exc.code if isinstance(exc.code, int) else EXIT_BAD_INPUT
+    debug = getattr(args, "debug", False)
     commands = {
         "run": cmd_run,
         "sweep": cmd_sweep,
@@ -319,16 +419,30 @@ def main(argv: list[str] | None = None) -> int:
         "study": cmd_study,
     }
     try:
-        return commands[args.command](args)
+        with warnings.catch_warnings():
+            warnings.showwarning = _warning_line  # restored on leaving the block
+            return commands[args.command](args)
     except ConfigError as exc:
         print(f"des-swarm: error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:
         print("des-swarm: interrupted", file=sys.stderr)
-        return 130
+        return EXIT_INTERRUPTED
     except BrokenPipeError:  # e.g. `des-swarm keys | head`
         sys.stderr.close()
         return 0
+    except ExternalError as exc:
+        print(f"des-swarm: error: {exc}", file=sys.stderr)
+        return EXIT_FAILURE
+    except OSError as exc:  # I/O: disk full, permissions, a vanished directory
+        if debug:
+            raise
+        print(f"des-swarm: error: {_os_error(exc)}", file=sys.stderr)
+        return EXIT_FAILURE
+    except Exception as exc:  # noqa: BLE001 - a bug: one line, the traceback in a file
+        if debug:
+            raise
+        return _internal_error(exc)
 
 
 if __name__ == "__main__":  # pragma: no cover
