@@ -725,7 +725,14 @@ class BoundaryStore:
         return sorted(k for k, v in self._points.items() if v)
 
 
-def convex_evidence(points: np.ndarray, concave_tol: float, max_gap: float) -> bool:
+def convex_evidence(
+    points: np.ndarray,
+    concave_tol: float,
+    max_gap: float,
+    blockers: np.ndarray | None = None,
+    block_dist: float = 0.0,
+    bounds: np.ndarray | None = None,
+) -> bool:
     """Whether the points are consistent with the boundary of one convex obstacle, closed.
 
     Two tests, oracle-free (not in the paper; ``docs/design.md``): no point lies
@@ -733,7 +740,11 @@ def convex_evidence(points: np.ndarray, concave_tol: float, max_gap: float) -> b
     on a concave part of the boundary), and every side of the hull is sampled
     with no stretch longer than ``max_gap`` free of points (a longer stretch
     is either boundary not yet seen, or a chord across a bay whose inside the
-    hull would wrongly claim).
+    hull would wrongly claim). A longer stretch is accepted when something
+    that keeps agents away faces it: its midpoint lies within ``block_dist``
+    of a ``blockers`` point (the sensed boundary of another obstacle) or of
+    the area's edge ``bounds`` ((2, 2): lower-left, upper-right), as in a
+    cluster whose gaps no agent can enter.
     """
     hull = _convex_hull(points)
     if len(hull) < 3:
@@ -754,9 +765,24 @@ def convex_evidence(points: np.ndarray, concave_tol: float, max_gap: float) -> b
     for j in range(len(hull)):
         on = np.abs(inside[:, j]) <= concave_tol
         t = np.sort(np.concatenate([[0.0, length[j]], np.clip(along[on, j], 0.0, length[j])]))
-        if float(np.diff(t).max()) > max_gap:
-            return False
+        gaps = np.diff(t)
+        for g in np.flatnonzero(gaps > max_gap):
+            mid = hull[j] + e[j] * (t[g] + 0.5 * gaps[g]) / length[j]
+            if not _faced(mid, blockers, block_dist, bounds):
+                return False
     return True
+
+
+def _faced(mid: np.ndarray, blockers: np.ndarray | None, dist: float, bounds) -> bool:
+    """Whether another obstacle's sensed boundary or the area's edge lies within ``dist``."""
+    if blockers is not None and len(blockers):
+        if float(np.min(np.hypot(*(blockers - mid).T))) <= dist:
+            return True
+    if bounds is not None:
+        edge = min(float((mid - bounds[0]).min()), float((bounds[1] - mid).min()))
+        if edge <= dist:
+            return True
+    return False
 
 
 def hull_cells(

@@ -396,8 +396,18 @@ class Agent:
             if rc.hull_fill and not isinstance(self.shapes.get(k), Circle):
                 if self._shown_concave(k):
                     continue  # a point inside the hull: never a hull fill
-                if not convex_evidence(pts, rc.hull_concave_tol, rc.hull_max_gap):
-                    continue  # not closed yet
+                others = [self.boundary.points(j) for j in self.boundary.obstacles if j != k]
+                blockers = np.concatenate(others) if others else None
+                closed = convex_evidence(
+                    pts,
+                    rc.hull_concave_tol,
+                    rc.hull_max_gap,
+                    blockers,
+                    2 * self.cfg.control.d_o,
+                    self.world.bounds if self.cfg.world.walls else None,
+                )
+                if not closed:
+                    continue  # not closed yet, and no neighbour or wall faces the gap
                 cells = self._mark(hull_cells(grid.xc, grid.yc, pts))
                 if cells and k not in self._hull_logged:
                     self._hull_logged.add(k)
