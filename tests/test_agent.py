@@ -115,9 +115,10 @@ def test_map_exchange_sends_a_heard_peer_what_it_lacks_and_not_what_it_sent():
     env.run(until=env.now + ticks(2 * agent.cfg.comm.map_period) + 1)
     maps = [(p, dest) for _, kind, p, dest in channel.radios[0].sent if kind == MAP]
     assert maps and all(dest == 1 for _, dest in maps)
-    rows, region = decode_map(maps[0][0])
+    rows, cols, region = decode_map(maps[0][0])
+    assert region[:, 0].any() and region[:, -1].any()  # the window: the disc's columns only
     sent = np.zeros_like(agent.map.m)
-    sent[rows] = region
+    sent[rows, cols] = region
     grid = agent.world.grid
     d = np.hypot(grid.xc[None, :] - 0.0, grid.yc[:, None] + 40.0)
     assert (sent[d < agent.cfg.sensing.r_s - grid.cell] != 0).all()  # the whole first disc

@@ -10,6 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
+from des_swarm.comm.messages import decode_map, encode_map
 from des_swarm.model.infomap import (
     IDENTIFIED,
     OCCUPIED,
@@ -108,15 +109,18 @@ def _grid(rows: int, cols: int) -> Grid:
 
 @st.composite
 def merge_scenarios(draw):
-    """A base map, map deltas (row slices), and a delivery with reorder, duplicates, delay."""
+    """A base map, map deltas (windows of rows and columns, as map messages carry them),
+    and a delivery with reorder, duplicates, delay."""
     rows, cols = draw(st.integers(1, 8)), draw(st.integers(1, 8))
     base = draw(hnp.arrays(np.int8, (rows, cols), elements=VALUES))
     deltas = []
     for _ in range(draw(st.integers(1, 6))):
         r0 = draw(st.integers(0, rows - 1))
         r1 = draw(st.integers(r0 + 1, rows))
-        region = draw(hnp.arrays(np.int8, (r1 - r0, cols), elements=VALUES))
-        deltas.append((slice(r0, r1), region))
+        c0 = draw(st.integers(0, cols - 1))
+        c1 = draw(st.integers(c0 + 1, cols))
+        region = draw(hnp.arrays(np.int8, (r1 - r0, c1 - c0), elements=VALUES))
+        deltas.append(((slice(r0, r1), slice(c0, c1)), region))
     k = len(deltas)
     # every message arrives at least once; some twice or more; a dropped one is
     # redelivered later (the permutation puts its copies anywhere)
@@ -126,11 +130,14 @@ def merge_scenarios(draw):
 
 
 def _deliver(base, deltas, order) -> InformationMap:
+    """Deliver the deltas in ``order``, each through the map message encoding."""
     m = InformationMap(_grid(*base.shape))
     m.m[:] = base
     for idx in order:
-        rows, region = deltas[idx]
-        m.merge(region, rows)
+        (rows, cols), region = deltas[idx]
+        got_rows, got_cols, got = decode_map(encode_map(region, rows.start, cols.start))
+        assert (got_rows, got_cols) == (rows, cols)
+        m.merge(got, got_rows, got_cols)
     return m
 
 
@@ -143,9 +150,9 @@ def test_merge_independent_of_order_duplication_and_delay(scenario):
     np.testing.assert_array_equal(shuffled.m, in_order.m)
     # and it is the join of the base with every delta placed in a full-size map
     expected = base.copy()
-    for rows, region in deltas:
+    for window, region in deltas:
         full = np.zeros_like(base)
-        full[rows] = region
+        full[window] = region
         expected = _join_ref(expected, full)
     np.testing.assert_array_equal(in_order.m, expected)
 
@@ -156,13 +163,13 @@ def test_merge_returns_changed_count_and_redelivery_changes_nothing(scenario):
     base, deltas, _ = scenario
     m = InformationMap(_grid(*base.shape))
     m.m[:] = base
-    for rows, region in deltas:
+    for (rows, cols), region in deltas:
         before = m.m.copy()
-        n = m.merge(region, rows)
+        n = m.merge(region, rows, cols)
         assert n == int(np.count_nonzero(m.m != before))
         assert (_rank(m.m) >= _rank(before)).all()
         # the same message again: nothing to learn
-        assert m.merge(region, rows) == 0
+        assert m.merge(region, rows, cols) == 0
     assert m.m.dtype == np.int8
 
 
@@ -172,6 +179,40 @@ def test_merge_touches_only_its_rows():
     assert m.merge(region, slice(1, 3)) == 8
     assert (m.m[1:3] == IDENTIFIED).all()
     assert (m.m[[0, 3, 4]] == UNIDENTIFIED).all()
+
+
+def test_merge_touches_only_its_window_and_records_its_rows_and_columns():
+    m = InformationMap(_grid(6, 9))
+    assert m.window_changed_since(-1) == (slice(0, 6), slice(0, 9))  # never compared: all
+    since = m.changes
+    assert m.window_changed_since(since) is None
+    region = np.array([[0, 1, 0], [0, 0, -1]], np.int8)
+    assert m.merge(region, slice(2, 4), slice(5, 8)) == 2
+    expected = np.zeros((6, 9), np.int8)
+    expected[2, 6], expected[3, 7] = IDENTIFIED, OCCUPIED
+    np.testing.assert_array_equal(m.m, expected)
+    assert m.window_changed_since(since) == (slice(2, 4), slice(6, 8))
+
+
+@settings(max_examples=40, deadline=None)
+@given(merge_scenarios())
+def test_changed_window_holds_every_changed_cell(scenario):
+    """What a map exchange relies on: cells changed since a count lie in the window."""
+    base, deltas, _ = scenario
+    m = InformationMap(_grid(*base.shape))
+    since = m.changes
+    for (rows, cols), region in deltas:
+        m.merge(region, rows, cols)
+    changed = m.m != 0
+    win = m.window_changed_since(since)
+    if not changed.any():
+        assert win is None
+        return
+    outside = changed.copy()
+    outside[win] = False
+    assert not outside.any()
+    r, c = np.nonzero(changed)  # and it is the bounding box, no larger
+    assert win == (slice(r.min(), r.max() + 1), slice(c.min(), c.max() + 1))
 
 
 def test_merge_never_downgrades_occupied():

@@ -253,15 +253,16 @@ def test_map_packets_fit_the_mtu_and_cover_the_region():
     rebuilt = np.zeros((67, 100), np.int8)
     bands = []
     for p in packets:
-        rows, band = decode_map(p)  # each packet decodes on its own
+        rows, cols, band = decode_map(p)  # each packet decodes on its own
         bands.append((rows.start, rows.stop))
-        np.testing.assert_array_equal(band, region[rows.start - 7 : rows.stop - 7])
-        rebuilt[rows] = band
+        np.testing.assert_array_equal(band, region[rows.start - 7 : rows.stop - 7, cols])
+        assert band[:, 0].any() and band[:, -1].any()  # cut to the columns it tells
+        rebuilt[rows, cols] = band
     np.testing.assert_array_equal(rebuilt[7:], region)
     assert all(a[1] <= b[0] for a, b in zip(bands, bands[1:], strict=False))  # disjoint, ordered
     telling = np.flatnonzero(region.any(axis=1)) + 7
     assert all(s in telling and e - 1 in telling for s, e in bands)  # no empty rows at the ends
-    assert encode_map_packets(region, 7, math.inf) == [whole]
+    assert encode_map_packets(region, 7, math.inf) == [whole]  # whole: already cut
 
 
 def test_a_row_larger_than_the_mtu_travels_alone():
@@ -280,10 +281,10 @@ def test_any_subset_of_packets_can_be_applied():
     m = InformationMap(scene().grid)
     expected = m.m.copy()
     for p, k in zip(packets, keep, strict=True):
-        rows, band = decode_map(p)
+        rows, cols, band = decode_map(p)
         if k:
-            m.merge(band, rows)
-            expected[rows] = join(expected[rows], band)
+            m.merge(band, rows, cols)
+            expected[rows, cols] = join(expected[rows, cols], band)
     np.testing.assert_array_equal(m.m, expected)
     assert 0 < np.count_nonzero(m.m) < np.count_nonzero(region)
 
@@ -332,7 +333,8 @@ def test_defaults_are_unchanged():
     assert s["messages_sent"] == 793
     assert s["messages_delivered"] == 493
     assert s["messages_dropped"] == 900
-    assert s["bytes_sent"] == 40496
+    # 40496 with map messages of whole rows; a window (rows and columns) is smaller
+    assert s["bytes_sent"] == 38183
     assert s["target_changes"] == 471
     assert s["distance_travelled"] == pytest.approx(543.2206749941234, rel=1e-12)
     m = ds.messages_frame(r)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import struct
 
 import numpy as np
@@ -10,7 +11,13 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
-from des_swarm.comm.messages import decode_beacon, decode_map, encode_beacon, encode_map
+from des_swarm.comm.messages import (
+    decode_beacon,
+    decode_map,
+    encode_beacon,
+    encode_map,
+    encode_map_packets,
+)
 from des_swarm.model.infomap import IDENTIFIED, OCCUPIED, UNIDENTIFIED
 from des_swarm.model.world import Grid
 
@@ -51,27 +58,47 @@ values = st.sampled_from([UNIDENTIFIED, IDENTIFIED, OCCUPIED])
 @given(
     region=region_shapes.flatmap(lambda s: hnp.arrays(np.int8, s, elements=values)),
     first_row=st.integers(0, 60_000),
+    first_col=st.integers(0, 60_000),
 )
-def test_map_round_trip(region, first_row):
-    payload = encode_map(region, first_row)
-    rows, back = decode_map(payload)
+def test_map_round_trip(region, first_row, first_col):
+    payload = encode_map(region, first_row, first_col)
+    rows, cols, back = decode_map(payload)
     assert rows == slice(first_row, first_row + region.shape[0])
+    assert cols == slice(first_col, first_col + region.shape[1])
     assert back.dtype == np.int8
     np.testing.assert_array_equal(back, region)
 
 
 def test_map_round_trip_into_a_map_at_its_offset():
     m = np.zeros((10, 8), np.int8)
-    m[4:7] = np.array([[1, 0, -1, 1, 1, 0, 0, -1]] * 3, np.int8)
-    rows, region = decode_map(encode_map(m[4:7], 4))
+    m[4:7, 2:6] = np.array([[1, 0, -1, 1]] * 3, np.int8)
+    rows, cols, region = decode_map(encode_map(m[4:7, 2:6], 4, 2))
     back = np.zeros_like(m)
-    back[rows] = region
+    back[rows, cols] = region
     np.testing.assert_array_equal(back, m)
 
 
 def test_map_header_holds_offset_and_shape():
-    payload = encode_map(np.zeros((3, 5), np.int8), 42)
-    assert struct.unpack_from("<HHH", payload) == (42, 3, 5)
+    payload = encode_map(np.zeros((3, 5), np.int8), 42, 17)
+    assert struct.unpack_from("<HHHH", payload) == (42, 3, 17, 5)
+
+
+def test_a_window_costs_what_it_tells_not_the_grid_width():
+    """A disc-sized delta: the same bytes whether the grid is 100 or 2,000 cells wide."""
+    disc = np.zeros((20, 20), np.int8)
+    yy, xx = np.mgrid[:20, :20]
+    disc[(xx - 9.5) ** 2 + (yy - 9.5) ** 2 <= 100] = IDENTIFIED
+    sizes = []
+    for width in (100, 2000):
+        rows = np.zeros((20, width), np.int8)
+        rows[:, 40:60] = disc
+        (payload,) = encode_map_packets(rows, 5, math.inf)  # cut to its columns
+        r, c, back = decode_map(payload)
+        assert (r, c) == (slice(5, 25), slice(40, 60))
+        np.testing.assert_array_equal(back, disc)
+        sizes.append(len(payload))
+        assert len(payload) < len(encode_map(rows, 5))
+    assert sizes[0] == sizes[1]
 
 
 def test_sparse_delta_encodes_much_smaller_than_a_dense_random_map():
@@ -94,5 +121,5 @@ def test_empty_delta_is_tiny():
 
 @pytest.mark.parametrize("first_row", [0, 1, 65_535 - 3])
 def test_map_offset_limits(first_row):
-    rows, _ = decode_map(encode_map(np.ones((3, 2), np.int8), first_row))
+    rows, _, _ = decode_map(encode_map(np.ones((3, 2), np.int8), first_row))
     assert rows.start == first_row and rows.stop == first_row + 3

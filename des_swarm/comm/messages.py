@@ -6,13 +6,16 @@ robot would send:
 
 * ``beacon``: the sender's position and current target, used by the
   teammates' target selection (eq. 16) and recalculation criteria;
-* ``map``: a region of rows of the sender's information map, holding only
-  the cells the receiver is not known to have (a delta) or all known cells.
-  Two bit-planes (identified, occupied), ``numpy.packbits`` and zlib.
+* ``map``: a rectangular window (rows and columns) of the sender's
+  information map, holding only the cells the receiver is not known to have
+  (a delta) or all known cells. Two bit-planes (identified, occupied),
+  ``numpy.packbits`` and zlib, after an 8-byte header (first row, rows,
+  first column, columns). The window is the bounding box of what it tells,
+  so a delta costs what changed, not the grid's width.
   Over a radio with an MTU (``radio.mtu``) a map message that does not fit
   is split into row bands (:func:`encode_map_packets`), each a complete map
-  message that the receiver can apply on its own; the lattice join makes
-  any subset of them safe to apply;
+  message (cut to its own columns) that the receiver can apply on its own;
+  the lattice join makes any subset of them safe to apply;
 * ``shape`` (optional, ``recognition.share_shapes``): a recognised obstacle,
   a circle in 15 bytes, a polygon in 3 + 8 per vertex.
 
@@ -36,7 +39,7 @@ MAP = "map"
 SHAPE = "shape"
 
 _BEACON = struct.Struct("<dffff")  # time (s), p_x, p_y, target_x, target_y
-_MAP_HEADER = struct.Struct("<HHH")  # first row, number of rows, number of columns
+_MAP_HEADER = struct.Struct("<HHHH")  # first row, number of rows, first column, number of columns
 _SHAPE_HEADER = struct.Struct("<HB")  # obstacle id, number of vertices (0: a circle)
 
 
@@ -78,34 +81,51 @@ def decode_beacon(payload: bytes) -> tuple[float, np.ndarray, np.ndarray]:
     return t, np.array([px, py]), np.array([tx, ty])
 
 
-def encode_map(region: np.ndarray, first_row: int) -> bytes:
-    """Map payload for ``region`` (rows of an int8 map; 0 means "nothing to tell")."""
-    planes = np.packbits(np.stack([region == IDENTIFIED, region == OCCUPIED]))
-    rows, cols = region.shape
-    return _MAP_HEADER.pack(first_row, rows, cols) + zlib.compress(planes.tobytes(), 6)
+def encode_map(region: np.ndarray, first_row: int, first_col: int = 0) -> bytes:
+    """Map payload for ``region``, the window of an int8 map at (first_row, first_col).
 
-
-def decode_map(payload: bytes) -> tuple[slice, np.ndarray]:
-    """Inverse of :func:`encode_map`: (row slice, int8 region)."""
-    r0, rows, cols = _MAP_HEADER.unpack_from(payload)
-    bits = np.frombuffer(zlib.decompress(payload[_MAP_HEADER.size :]), dtype=np.uint8)
-    planes = np.unpackbits(bits, count=2 * rows * cols).reshape(2, rows, cols).astype(bool)
-    region = np.zeros((rows, cols), dtype=np.int8)
-    region[planes[0]] = IDENTIFIED
-    region[planes[1]] = OCCUPIED
-    return slice(r0, r0 + rows), region
-
-
-def encode_map_packets(region: np.ndarray, first_row: int, max_payload: float) -> list[bytes]:
-    """Map payloads for ``region``, split into row bands of at most ``max_payload`` bytes.
-
-    One payload if the whole region fits. Otherwise bands are cut greedily from
-    the top: rows with nothing to tell are skipped, and each band is the longest
-    run of rows that fits (bisection on the band length, since compression
-    makes the size unpredictable), trimmed of trailing empty rows. One row is
-    the smallest band: a row that alone exceeds ``max_payload`` is sent as it is.
+    0 in ``region`` means "nothing to tell". The window is sent as given (callers
+    cut it to what they tell, :func:`encode_map_packets` does for its bands).
     """
-    whole = encode_map(region, first_row)
+    rows, cols = region.shape
+    r = region.reshape(-1)
+    planes = np.packbits(np.concatenate((r == IDENTIFIED, r == OCCUPIED)))
+    header = _MAP_HEADER.pack(first_row, rows, first_col, cols)
+    return header + zlib.compress(planes.tobytes(), 6)
+
+
+def decode_map(payload: bytes) -> tuple[slice, slice, np.ndarray]:
+    """Inverse of :func:`encode_map`: (row slice, column slice, int8 region)."""
+    r0, rows, c0, cols = _MAP_HEADER.unpack_from(payload)
+    bits = np.frombuffer(zlib.decompress(payload[_MAP_HEADER.size :]), dtype=np.uint8)
+    planes = np.unpackbits(bits, count=2 * rows * cols).view(bool).reshape(2, rows, cols)
+    region = planes[0].view(np.int8).copy()  # identified: 1
+    region[planes[1]] = OCCUPIED
+    return slice(r0, r0 + rows), slice(c0, c0 + cols), region
+
+
+def _encode_band(region: np.ndarray, first_row: int, first_col: int) -> bytes:
+    """:func:`encode_map` of ``region`` cut to the columns it tells (all if it tells nothing)."""
+    cols = np.flatnonzero(region.any(axis=0))
+    if len(cols) == 0 or (cols[0] == 0 and cols[-1] == region.shape[1] - 1):
+        return encode_map(region, first_row, first_col)
+    c0, c1 = int(cols[0]), int(cols[-1]) + 1
+    return encode_map(region[:, c0:c1], first_row, first_col + c0)
+
+
+def encode_map_packets(
+    region: np.ndarray, first_row: int, max_payload: float, first_col: int = 0
+) -> list[bytes]:
+    """Map payloads for ``region`` (at first_row, first_col), bands of <= ``max_payload`` bytes.
+
+    One payload, cut to the columns it tells, if the whole region fits. Otherwise
+    bands are cut greedily from the top: rows with nothing to tell are skipped,
+    and each band is the longest run of rows that fits (bisection on the band
+    length, since compression makes the size unpredictable), trimmed of trailing
+    empty rows and cut to its own columns. One row is the smallest band: a row
+    that alone exceeds ``max_payload`` is sent as it is.
+    """
+    whole = _encode_band(region, first_row, first_col)
     if len(whole) <= max_payload:
         return [whole]
     telling = region.any(axis=1)
@@ -118,10 +138,10 @@ def encode_map_packets(region: np.ndarray, first_row: int, max_payload: float) -
         if r == n:
             break
         lo, hi = 1, n - r  # a band of lo rows is accepted; hi is the longest possible
-        payload = encode_map(region[r : r + 1], first_row + r)
+        payload = _encode_band(region[r : r + 1], first_row + r, first_col)
         while lo < hi:
             mid = (lo + hi + 1) // 2
-            trial = encode_map(region[r : r + mid], first_row + r)
+            trial = _encode_band(region[r : r + mid], first_row + r, first_col)
             if len(trial) <= max_payload:
                 lo, payload = mid, trial
             else:
@@ -130,7 +150,7 @@ def encode_map_packets(region: np.ndarray, first_row: int, max_payload: float) -
         while not telling[end - 1]:
             end -= 1
         if end < r + lo:
-            payload = encode_map(region[r:end], first_row + r)
+            payload = _encode_band(region[r:end], first_row + r, first_col)
         out.append(payload)
         r += lo
     return out

@@ -51,18 +51,33 @@ class InformationMap:
     def __init__(self, grid: Grid):
         self.grid = grid
         self.m = np.zeros(grid.shape, dtype=np.int8)
-        # Which rows changed when: a running count of changes and, per row, the count at its
-        # last change. A map exchange compares only the rows changed since the last one.
+        # Which rows and columns changed when: a running count of changes and, per row and
+        # per column, the count at its last change. A map exchange compares only the window
+        # changed since the last one.
         self.changes = 0
         self.row_change = np.zeros(grid.ny, dtype=np.int64)
+        self.col_change = np.zeros(grid.nx, dtype=np.int64)
 
-    def _touch(self, rows: np.ndarray | slice) -> None:
+    def _touch(self, rows: np.ndarray | slice, cols: np.ndarray | slice) -> None:
         self.changes += 1
         self.row_change[rows] = self.changes
+        self.col_change[cols] = self.changes
 
     def rows_changed_since(self, changes: int) -> np.ndarray:
         """Rows modified after the map's change count was ``changes``."""
         return np.flatnonzero(self.row_change > changes)
+
+    def window_changed_since(self, changes: int) -> tuple[slice, slice] | None:
+        """Bounding box (rows, columns) of the cells modified after the count was ``changes``.
+
+        Every such cell lies in a row and a column touched since, so in this box;
+        ``None`` if nothing changed.
+        """
+        rows = np.flatnonzero(self.row_change > changes)
+        if len(rows) == 0:
+            return None
+        cols = np.flatnonzero(self.col_change > changes)
+        return slice(int(rows[0]), int(rows[-1]) + 1), slice(int(cols[0]), int(cols[-1]) + 1)
 
     def sense_disc(self, p: np.ndarray, r_s: float) -> int:
         """Cells with ``||x_{mu,nu} - p_i|| <= r_s`` become identified (Sec. 4.2, Fig. 2).
@@ -76,7 +91,10 @@ class InformationMap:
         n = int(fresh.sum())
         if n:
             win[fresh] = IDENTIFIED
-            self._touch(rows.start + np.flatnonzero(fresh.any(axis=1)))
+            self._touch(
+                rows.start + np.flatnonzero(fresh.any(axis=1)),
+                cols.start + np.flatnonzero(fresh.any(axis=0)),
+            )
         return n
 
     def occupy(self, points: np.ndarray) -> int:
@@ -89,7 +107,7 @@ class InformationMap:
         new = cells[flat[cells] != OCCUPIED]
         if len(new):
             flat[new] = OCCUPIED
-            self._touch(new // self.grid.nx)
+            self._touch(new // self.grid.nx, new % self.grid.nx)
         return len(new)
 
     def occupy_mask(self, mask: np.ndarray) -> int:
@@ -98,17 +116,26 @@ class InformationMap:
         fresh = int(np.count_nonzero(new))
         if fresh:
             self.m[new] = OCCUPIED
-            self._touch(np.flatnonzero(new.any(axis=1)))
+            self._touch(np.flatnonzero(new.any(axis=1)), np.flatnonzero(new.any(axis=0)))
         return fresh
 
-    def merge(self, region: np.ndarray, rows: slice = slice(None)) -> int:
-        """Join a received map region into M_i. Returns the number of cells that changed."""
-        mine = self.m[rows]
+    def merge(
+        self, region: np.ndarray, rows: slice = slice(None), cols: slice = slice(None)
+    ) -> int:
+        """Join a received map region (the window ``rows`` x ``cols``) into M_i.
+
+        Only the window is read and written. Returns the number of cells that changed.
+        """
+        mine = self.m[rows, cols]
         changed = newer(region, mine)
         n = int(np.count_nonzero(changed))
         if n:
             mine[changed] = region[changed]
-            self._touch(np.arange(self.grid.ny)[rows][changed.any(axis=1)])
+            r0 = rows.indices(self.grid.ny)[0]
+            c0 = cols.indices(self.grid.nx)[0]
+            self._touch(
+                r0 + np.flatnonzero(changed.any(axis=1)), c0 + np.flatnonzero(changed.any(axis=0))
+            )
         return n
 
     def value_at(self, point: np.ndarray) -> int:

@@ -475,7 +475,8 @@ class Agent:
         """Encode and queue the map message for peer ``j`` (delta or full, ``comm.map_policy``).
 
         What is sent is M_i, or with ``comm.relay = false`` only the cells this
-        agent sensed or filled itself. A message larger than ``radio.mtu`` goes
+        agent sensed or filled itself. The message is the bounding box (rows and
+        columns) of the cells j lacks. A message larger than ``radio.mtu`` goes
         as several packets of row bands (:func:`encode_map_packets`).
         """
         src = self.map if self.own is None else self.own
@@ -484,30 +485,34 @@ class Agent:
         full = self.cfg.comm.map_policy == "full" or (
             refresh is not None and now - self._last_full.get(j, -refresh) >= refresh
         )
-        # After every exchange the view holds all of M_i, so only rows changed since then
-        # can hold cells new to j: compare that band, not the whole grid (same delta).
-        changed = src.rows_changed_since(self._compared.get(j, -1))
+        # After every exchange the view holds all of M_i, so only cells changed since then
+        # can be new to j: compare their bounding box, not the whole grid (same delta).
+        win = src.window_changed_since(self._compared.get(j, -1))
         self._compared[j] = src.changes
         if full:
-            region, b0 = mine, 0
+            region, b0, c0 = mine, 0, 0
             self._last_full[j] = now
         else:
-            if len(changed) == 0:
+            if win is None:
                 return
-            b0, b1 = int(changed[0]), int(changed[-1]) + 1
-            fresh = newer(mine[b0:b1], view[b0:b1])
+            rs, cs = win
+            fresh = newer(mine[rs, cs], view[rs, cs])
             if not fresh.any():
                 return
-            region = np.where(fresh, mine[b0:b1], 0).astype(np.int8)
-        rows = b0 + np.flatnonzero(region.any(axis=1))
+            region = np.where(fresh, mine[rs, cs], 0).astype(np.int8)
+            b0, c0 = rs.start, cs.start
+        rows = np.flatnonzero(region.any(axis=1))
         if len(rows) == 0:
             return
+        cols = np.flatnonzero(region.any(axis=0))
         r0, r1 = int(rows[0]), int(rows[-1]) + 1
-        region = region[r0 - b0 : r1 - b0]
-        packets = encode_map_packets(region, r0, self.radio.max_payload)
+        k0, k1 = int(cols[0]), int(cols[-1]) + 1
+        region = region[r0:r1, k0:k1]
+        r0, r1, k0, k1 = r0 + b0, r1 + b0, k0 + c0, k1 + c0
+        packets = encode_map_packets(region, r0, self.radio.max_payload, first_col=k0)
         for k, payload in enumerate(packets):
             self.radio.send(MAP, payload, dest=j, part=k, parts=len(packets))
-        view[r0:r1] = join(view[r0:r1], region)
+        view[r0:r1, k0:k1] = join(view[r0:r1, k0:k1], region)
 
     def _view(self, j: int) -> np.ndarray:
         """What peer j is known to have (created empty on first use, see :func:`_lazy_zeros`)."""
@@ -538,11 +543,11 @@ class Agent:
                     self._fill(k, shared=True)
                     self._event("shape_received", k, f"from agent {msg.sender}")
             elif msg.kind == MAP:
-                rows, region = decode_map(msg.payload)
-                self.map.merge(region, rows)
+                rows, cols, region = decode_map(msg.payload)
+                self.map.merge(region, rows, cols)
                 # The sender has everything it sent: no need to send it back.
                 view = self._view(msg.sender)
-                view[rows] = join(view[rows], region)
+                view[rows, cols] = join(view[rows, cols], region)
 
 
 def _lazy_zeros(shape: tuple[int, int]) -> np.ndarray:
