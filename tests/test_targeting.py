@@ -5,12 +5,14 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from des_swarm.config import RecalcConfig, TargetingConfig, WorldConfig
+from des_swarm.model.kernels import best_cell
 from des_swarm.model.targeting import (
     CROSSED,
     IN_RANGE,
     KNOWN,
     TOO_CLOSE,
     Report,
+    _best,
     benefit,
     check,
     select,
@@ -74,3 +76,38 @@ def test_criteria():
     assert d.reason == TOO_CLOSE and np.allclose(d.exclude[0], [30.0, 5.0])
     off = RecalcConfig(too_close=False, crossed=False)
     assert check(p, target, 0, 0.0, {**crossed, **close}, 10.0, off).reason is None
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    seed=st.integers(0, 10_000),
+    known=st.floats(0.0, 0.999),
+    n_neighbours=st.integers(0, 3),
+    n_exclude=st.integers(0, 2),
+)
+def test_compiled_search_is_the_array_search(seed, known, n_neighbours, n_exclude):
+    """kernels.best_cell gives _best's (level, cost, cell) on any window, ties included."""
+    rng = np.random.default_rng(seed)
+    m = np.where(rng.random(GRID.shape) < known, 1, 0).astype(np.int8)
+    lo, hi = WORLD.bounds
+    # cells on a lattice of the grid: many exact ties in cost
+    p = np.round(rng.uniform(lo, hi)) + 0.5 * rng.integers(0, 2)
+    p_t = p if rng.random() < 0.3 else rng.uniform(lo, hi)
+    nbrs = rng.uniform(lo, hi, size=(n_neighbours, 2))
+    excl = rng.uniform(lo, hi, size=(n_exclude, 2))
+    r0, c0 = rng.integers(0, GRID.ny), rng.integers(0, GRID.nx)
+    r1, c1 = rng.integers(r0, GRID.ny + 1), rng.integers(c0, GRID.nx + 1)
+    cfg = TargetingConfig()
+    sub = m[r0:r1, c0:c1]
+    r, c = np.nonzero(sub == 0)
+    x = np.column_stack([GRID.xc[c0:c1][c], GRID.yc[r0:r1][r]])
+    want = _best(x, p, p_t, nbrs, 10.0, cfg, excl, 15.0)
+    level, cost, bx, by = best_cell(
+        m, r0, r1, c0, c1, GRID.xc, GRID.yc, p, p_t, nbrs, excl, 15.0, 10.0,
+        cfg.kappa1, cfg.kappa2,
+    )  # fmt: skip
+    if want is None:
+        assert level == -1
+    else:
+        assert (level, cost) == (want[0], want[1])
+        np.testing.assert_array_equal([bx, by], want[2])

@@ -392,3 +392,61 @@ def absorb(m, row_change, since, team, row_known):
     for r in range(ny):
         total += row_known[r]
     return total
+
+
+# -- target selection (eqs. 14-16) ------------------------------------------------------------
+@njit(cache=True)
+def best_cell(m, r0, r1, c0, c1, xc, yc, p, p_t, neighbours, exclude, exclude_radius, r_s, k1, k2):
+    """Best unidentified cell of the window ``m[r0:r1, c0:c1]``, as ``targeting._best``.
+
+    One pass over the window in row-major order (the order of ``np.nonzero``),
+    keeping the first cell of least cost ``k1 ||p - x|| + k2 ||p_t - x||`` at each
+    relaxation level (0: X~_i, far from the agent, in its Voronoi cell and
+    outside the excluded discs; 1: far and not excluded; 2: not excluded; 3: far;
+    4: any). Returns (level, cost, x, y) of the strictest level that has a cell,
+    level -1 if the window holds no unidentified cell.
+    """
+    best = np.full(5, np.inf)
+    bx = np.zeros(5)
+    by = np.zeros(5)
+    found = np.zeros(5, dtype=np.bool_)
+    px, py, tx, ty = p[0], p[1], p_t[0], p_t[1]
+    for r in range(r0, r1):
+        y = yc[r]
+        for c in range(c0, c1):
+            if m[r, c] != 0:
+                continue
+            x = xc[c]
+            d_self = math.hypot(x - px, y - py)
+            cost = k1 * d_self + k2 * math.hypot(x - tx, y - ty)
+            far = d_self > r_s
+            voronoi = True
+            for q in range(neighbours.shape[0]):
+                if not math.hypot(x - neighbours[q, 0], y - neighbours[q, 1]) >= d_self:
+                    voronoi = False
+                    break
+            allowed = True
+            for e in range(exclude.shape[0]):
+                if not math.hypot(x - exclude[e, 0], y - exclude[e, 1]) >= exclude_radius:
+                    allowed = False
+                    break
+            for level in range(5):
+                if level == 0:
+                    ok = allowed and far and voronoi
+                elif level == 1:
+                    ok = allowed and far
+                elif level == 2:
+                    ok = allowed
+                elif level == 3:
+                    ok = far
+                else:
+                    ok = True
+                if ok and (not found[level] or cost < best[level]):
+                    found[level] = True
+                    best[level] = cost
+                    bx[level] = x
+                    by[level] = y
+    for level in range(5):
+        if found[level]:
+            return level, best[level], bx[level], by[level]
+    return -1, np.inf, 0.0, 0.0

@@ -14,7 +14,10 @@ import numpy as np
 
 from ..config import RecalcConfig, TargetingConfig
 from .infomap import UNIDENTIFIED
+from .kernels import best_cell
 from .world import Grid
+
+_NONE = np.empty((0, 2))  # no excluded points
 
 # Reasons a target is (re)chosen, as logged in targets.csv.
 START = "start"
@@ -95,18 +98,29 @@ def select(
         The centre of the chosen cell, or ``None`` if the map has no unidentified cell.
     """
     half = 2.0 * r_s
+    m = np.ascontiguousarray(m)
+    p = np.asarray(p, dtype=np.float64)
+    p_t = np.asarray(p_t, dtype=np.float64)
+    nbrs = np.ascontiguousarray(np.asarray(neighbour_positions, dtype=np.float64).reshape(-1, 2))
+    excl = (
+        _NONE
+        if exclude is None
+        else np.ascontiguousarray(np.asarray(exclude, dtype=np.float64).reshape(-1, 2))
+    )
+    xc, yc = grid.xc, grid.yc
     while True:
         rows, cols = grid.square(p, half)
         covers = rows == slice(0, grid.ny) and cols == slice(0, grid.nx)
-        sub = m[rows, cols]
-        r, c = np.nonzero(sub == UNIDENTIFIED)
-        x = np.column_stack([grid.xc[cols][c], grid.yc[rows][r]])
-        found = _best(x, p, p_t, neighbour_positions, r_s, cfg, exclude, exclude_radius)
+        # The compiled search is _best over the window's unidentified cells (one pass).
+        level, cost, x, y = best_cell(
+            m, rows.start, rows.stop, cols.start, cols.stop, xc, yc, p, p_t, nbrs, excl,
+            float(exclude_radius), float(r_s), float(cfg.kappa1), float(cfg.kappa2),
+        )  # fmt: skip
         if covers:
-            return None if found is None else found[2]
+            return None if level < 0 else np.array([x, y])
         # Conclusive only for the strict set X~_i: cells outside might satisfy it.
-        if found is not None and found[0] == 0 and found[1] <= cfg.kappa1 * half:
-            return found[2]
+        if level == 0 and cost <= cfg.kappa1 * half:
+            return np.array([x, y])
         half *= 2.0
 
 
@@ -123,6 +137,8 @@ def _best(
     """(relaxation level, cost, cell) of the best of the unidentified cells ``x``.
 
     Level 0 is X~_i itself; higher levels are the relaxations of :func:`select`.
+    The array reference of the compiled :func:`~des_swarm.model.kernels.best_cell`
+    that :func:`select` runs (tests check that they agree).
     """
     if len(x) == 0:
         return None
