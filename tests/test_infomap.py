@@ -18,6 +18,7 @@ from des_swarm.model.infomap import (
     InformationMap,
     join,
     join_all,
+    join_into,
     newer,
     rank,
 )
@@ -384,3 +385,43 @@ def test_values_stay_in_lattice_and_knowledge_only_grows(ops):
         assert m.m.dtype == np.int8
         assert set(np.unique(m.m)) <= {-1, 0, 1}
         assert (_rank(m.m) >= _rank(before)).all()
+
+
+# ----------------------------------------------------------------------------- map deltas
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    mine=hnp.arrays(np.int8, (7, 9), elements=VALUES),
+    view=hnp.arrays(np.int8, (7, 9), elements=VALUES),
+    window=st.tuples(st.integers(0, 7), st.integers(0, 7), st.integers(0, 9), st.integers(0, 9)),
+    tell_all=st.booleans(),
+)
+def test_delta_is_what_the_view_lacks_in_the_window_and_joins_it(mine, view, window, tell_all):
+    """InformationMap.delta (compiled) against the array definition of a map delta."""
+    a, b, c, d = window
+    rows, cols = slice(min(a, b), max(a, b)), slice(min(c, d), max(c, d))
+    m = InformationMap(_grid(7, 9))
+    m.m[:] = mine
+    got_view = view.copy()
+    got = m.delta(got_view, (rows, cols), tell_all=tell_all)
+    tell = np.zeros((7, 9), bool)
+    tell[rows, cols] = ((mine != 0) if tell_all else newer(mine, view))[rows, cols]
+    told = np.where(tell, mine, 0).astype(np.int8)
+    np.testing.assert_array_equal(got_view, join(view, told))
+    if not tell.any():
+        assert got is None
+        return
+    region, r0, c0 = got
+    r, c = np.nonzero(tell)
+    assert (r0, c0) == (r.min(), c.min()) and region.shape == (np.ptp(r) + 1, np.ptp(c) + 1)
+    np.testing.assert_array_equal(region, told[r0 : r.max() + 1, c0 : c.max() + 1])
+    assert region.dtype == np.int8
+
+
+def test_a_region_that_does_not_fit_its_window_is_refused():
+    m = InformationMap(_grid(4, 4))
+    with pytest.raises(ValueError, match=r"shape \(2, 3\) does not fit the window rows 3:5"):
+        m.merge(np.ones((2, 3), np.int8), slice(3, 5), slice(0, 3))
+    with pytest.raises(ValueError, match="does not fit"):
+        join_into(m.m, np.ones((1, 1), np.int8), slice(0, 1), slice(4, 5))

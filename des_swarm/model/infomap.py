@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .kernels import delta_window, join_window
 from .world import Grid
 
 UNIDENTIFIED = 0
@@ -38,6 +39,26 @@ def join_all(maps: list[np.ndarray]) -> np.ndarray:
     for m in maps[1:]:
         np.maximum(r, rank(m), out=r)
     return r.view(np.int8)
+
+
+def join_into(m: np.ndarray, region: np.ndarray, rows: slice, cols: slice) -> None:
+    """Join ``region`` into the window ``rows`` x ``cols`` of ``m``, in place (no bookkeeping)."""
+    r0, c0 = _corner(m.shape, region.shape, rows, cols)
+    hit_r = np.zeros(region.shape[0], dtype=np.bool_)
+    hit_c = np.zeros(region.shape[1], dtype=np.bool_)
+    join_window(rank(m), rank(np.ascontiguousarray(region)), r0, c0, hit_r, hit_c)
+
+
+def _corner(shape: tuple[int, ...], region: tuple[int, ...], rows: slice, cols: slice):
+    """First row and column of the window ``rows`` x ``cols``, checked to fit ``region``."""
+    r0, r1, dr = rows.indices(shape[0])
+    c0, c1, dc = cols.indices(shape[1])
+    if dr != 1 or dc != 1 or region != (r1 - r0, c1 - c0):
+        raise ValueError(
+            f"map region of shape {region} does not fit the window rows {rows.start}:"
+            f"{rows.stop}, columns {cols.start}:{cols.stop} of a {shape[0]} x {shape[1]} map"
+        )
+    return r0, c0
 
 
 def newer(mine: np.ndarray, theirs: np.ndarray) -> np.ndarray:
@@ -126,17 +147,36 @@ class InformationMap:
 
         Only the window is read and written. Returns the number of cells that changed.
         """
-        mine = self.m[rows, cols]
-        changed = newer(region, mine)
-        n = int(np.count_nonzero(changed))
+        r0, c0 = _corner(self.m.shape, region.shape, rows, cols)
+        region = np.ascontiguousarray(region)
+        rows_hit = np.zeros(region.shape[0], dtype=np.bool_)
+        cols_hit = np.zeros(region.shape[1], dtype=np.bool_)
+        n = join_window(rank(self.m), rank(region), r0, c0, rows_hit, cols_hit)
         if n:
-            mine[changed] = region[changed]
-            r0 = rows.indices(self.grid.ny)[0]
-            c0 = cols.indices(self.grid.nx)[0]
-            self._touch(
-                r0 + np.flatnonzero(changed.any(axis=1)), c0 + np.flatnonzero(changed.any(axis=0))
-            )
+            self._touch(r0 + np.flatnonzero(rows_hit), c0 + np.flatnonzero(cols_hit))
         return n
+
+    def delta(
+        self, view: np.ndarray, window: tuple[slice, slice], tell_all: bool = False
+    ) -> tuple[np.ndarray, int, int] | None:
+        """What to send a peer known to have ``view``, and join it into ``view``.
+
+        Args:
+            view: What the peer is known to have (grid shape, int8); updated in place.
+            window: The rows and columns to look at (e.g. :meth:`window_changed_since`).
+            tell_all: Send every known cell of the window, not only those the view lacks.
+
+        Returns:
+            (region, first row, first column): the cells to tell, cut to their
+            bounding box (0 elsewhere); ``None`` if there is nothing to tell.
+        """
+        rows, cols = window
+        r0, r1, _ = rows.indices(self.grid.ny)
+        c0, c1, _ = cols.indices(self.grid.nx)
+        region, a0, b0 = delta_window(rank(self.m), rank(view), r0, r1, c0, c1, tell_all)
+        if region.size == 0:
+            return None
+        return region.view(np.int8), int(a0), int(b0)
 
     def value_at(self, point: np.ndarray) -> int:
         """``m_i`` of the cell holding ``point``."""

@@ -450,3 +450,56 @@ def best_cell(m, r0, r1, c0, c1, xc, yc, p, p_t, neighbours, exclude, exclude_ra
         if found[level]:
             return level, best[level], bx[level], by[level]
     return -1, np.inf, 0.0, 0.0
+
+
+# -- information maps (Sec. 4.2) ---------------------------------------------------------------
+# Maps enter as their lattice rank (``infomap.rank``: uint8 views, 0 < 1 < 255), so the join
+# is a maximum and "knows more" is a plain comparison.
+@njit(cache=True)
+def delta_window(mine, view, r0, r1, c0, c1, tell_all):
+    """The cells of ``mine[r0:r1, c0:c1]`` to send to a peer known to have ``view``.
+
+    A cell is told if ``mine`` knows it and (``tell_all``) or it ranks above the
+    view. Returns (region, row, col): the told cells cut to their bounding box
+    (0 elsewhere) and its corner, or an empty region if nothing is told. The view
+    is joined with what is told, in place.
+    """
+    a0, a1, b0, b1 = r1, r0, c1, c0
+    for r in range(r0, r1):
+        for c in range(c0, c1):
+            x = mine[r, c]
+            if x != 0 and (tell_all or x > view[r, c]):
+                a0 = min(a0, r)
+                a1 = max(a1, r + 1)
+                b0 = min(b0, c)
+                b1 = max(b1, c + 1)
+    if a1 <= a0:
+        return np.zeros((0, 0), dtype=np.uint8), r0, c0
+    region = np.zeros((a1 - a0, b1 - b0), dtype=np.uint8)
+    for r in range(a0, a1):
+        for c in range(b0, b1):
+            x = mine[r, c]
+            if x != 0 and (tell_all or x > view[r, c]):
+                region[r - a0, c - b0] = x
+                if x > view[r, c]:
+                    view[r, c] = x
+    return region, a0, b0
+
+
+@njit(cache=True)
+def join_window(m, region, r0, c0, rows_hit, cols_hit):
+    """Join ``region`` into ``m`` at (r0, c0), in place; returns the number of cells changed.
+
+    ``rows_hit`` and ``cols_hit`` (zeroed by the caller, one flag per row and
+    column of the region) mark the rows and columns that changed.
+    """
+    n = 0
+    for r in range(region.shape[0]):
+        for c in range(region.shape[1]):
+            x = region[r, c]
+            if x > m[r0 + r, c0 + c]:
+                m[r0 + r, c0 + c] = x
+                rows_hit[r] = True
+                cols_hit[c] = True
+                n += 1
+    return n

@@ -56,7 +56,7 @@ from ..comm.messages import (
 from ..model import targeting
 from ..model.circumnavigation import TRACK, Circumnavigator
 from ..model.circumnavigation import Params as NavParams
-from ..model.infomap import OCCUPIED, UNIDENTIFIED, InformationMap, join, newer
+from ..model.infomap import OCCUPIED, UNIDENTIFIED, InformationMap, join_into
 from ..model.recognition import (
     Circle,
     ObstacleRecognizer,
@@ -480,7 +480,6 @@ class Agent:
         as several packets of row bands (:func:`encode_map_packets`).
         """
         src = self.map if self.own is None else self.own
-        mine = src.m
         view = self._view(j)
         full = self.cfg.comm.map_policy == "full" or (
             refresh is not None and now - self._last_full.get(j, -refresh) >= refresh
@@ -490,29 +489,17 @@ class Agent:
         win = src.window_changed_since(self._compared.get(j, -1))
         self._compared[j] = src.changes
         if full:
-            region, b0, c0 = mine, 0, 0
+            win = (slice(None), slice(None))
             self._last_full[j] = now
-        else:
-            if win is None:
-                return
-            rs, cs = win
-            fresh = newer(mine[rs, cs], view[rs, cs])
-            if not fresh.any():
-                return
-            region = np.where(fresh, mine[rs, cs], 0).astype(np.int8)
-            b0, c0 = rs.start, cs.start
-        rows = np.flatnonzero(region.any(axis=1))
-        if len(rows) == 0:
+        elif win is None:
             return
-        cols = np.flatnonzero(region.any(axis=0))
-        r0, r1 = int(rows[0]), int(rows[-1]) + 1
-        k0, k1 = int(cols[0]), int(cols[-1]) + 1
-        region = region[r0:r1, k0:k1]
-        r0, r1, k0, k1 = r0 + b0, r1 + b0, k0 + c0, k1 + c0
+        delta = src.delta(view, win, tell_all=full)  # also joins what it tells into the view
+        if delta is None:
+            return
+        region, r0, k0 = delta
         packets = encode_map_packets(region, r0, self.radio.max_payload, first_col=k0)
         for k, payload in enumerate(packets):
             self.radio.send(MAP, payload, dest=j, part=k, parts=len(packets))
-        view[r0:r1, k0:k1] = join(view[r0:r1, k0:k1], region)
 
     def _view(self, j: int) -> np.ndarray:
         """What peer j is known to have (created empty on first use, see :func:`_lazy_zeros`)."""
@@ -546,8 +533,7 @@ class Agent:
                 rows, cols, region = decode_map(msg.payload)
                 self.map.merge(region, rows, cols)
                 # The sender has everything it sent: no need to send it back.
-                view = self._view(msg.sender)
-                view[rows, cols] = join(view[rows, cols], region)
+                join_into(self._view(msg.sender), region, rows, cols)
 
 
 def _lazy_zeros(shape: tuple[int, int]) -> np.ndarray:
