@@ -184,9 +184,9 @@ def test_merge_touches_only_its_rows():
 
 def test_merge_touches_only_its_window_and_records_its_rows_and_columns():
     m = InformationMap(_grid(6, 9))
-    assert m.window_changed_since(-1) == (slice(0, 6), slice(0, 9))  # never compared: all
+    assert m.window_changed_since(-1) == (slice(0, 6), slice(0, 9))  # every row and column
     since = m.changes
-    assert m.window_changed_since(since) is None
+    assert since == 0 and m.window_changed_since(since) is None  # an empty map: nothing
     region = np.array([[0, 1, 0], [0, 0, -1]], np.int8)
     assert m.merge(region, slice(2, 4), slice(5, 8)) == 2
     expected = np.zeros((6, 9), np.int8)

@@ -12,6 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from .kernels import delta_window, join_window
+from .kernels import sense_disc as _sense_disc
 from .world import Grid
 
 UNIDENTIFIED = 0
@@ -92,7 +93,9 @@ class InformationMap:
         """Bounding box (rows, columns) of the cells modified after the count was ``changes``.
 
         Every such cell lies in a row and a column touched since, so in this box;
-        ``None`` if nothing changed.
+        ``None`` if nothing changed. The count of an empty map is 0, so
+        ``window_changed_since(0)`` is the box of every cell the map ever learnt
+        (every write goes through the methods here, which record it).
         """
         rows = np.flatnonzero(self.row_change > changes)
         if len(rows) == 0:
@@ -103,18 +106,20 @@ class InformationMap:
     def sense_disc(self, p: np.ndarray, r_s: float) -> int:
         """Cells with ``||x_{mu,nu} - p_i|| <= r_s`` become identified (Sec. 4.2, Fig. 2).
 
-        Only the window around ``p`` is touched. Returns the number of cells that
-        were unidentified before.
+        Only the window around ``p`` is touched (compiled: one pass, the test of
+        ``Grid.window``). Returns the number of cells that were unidentified before.
         """
-        rows, cols, disc = self.grid.window(p, r_s)
-        win = self.m[rows, cols]
-        fresh = disc & (win == UNIDENTIFIED)
-        n = int(fresh.sum())
+        rows, cols = self.grid.square(p, r_s)
+        rows_hit = np.zeros(rows.stop - rows.start, dtype=np.bool_)
+        cols_hit = np.zeros(cols.stop - cols.start, dtype=np.bool_)
+        g = self.grid
+        n = _sense_disc(
+            self.m, rows.start, rows.stop, cols.start, cols.stop, g.xc, g.yc,
+            float(p[0]), float(p[1]), float(r_s), rows_hit, cols_hit,
+        )  # fmt: skip
         if n:
-            win[fresh] = IDENTIFIED
             self._touch(
-                rows.start + np.flatnonzero(fresh.any(axis=1)),
-                cols.start + np.flatnonzero(fresh.any(axis=0)),
+                rows.start + np.flatnonzero(rows_hit), cols.start + np.flatnonzero(cols_hit)
             )
         return n
 

@@ -503,3 +503,28 @@ def join_window(m, region, r0, c0, rows_hit, cols_hit):
                 cols_hit[c] = True
                 n += 1
     return n
+
+
+@njit(cache=True)
+def sense_disc(m, r0, r1, c0, c1, xc, yc, px, py, radius, rows_hit, cols_hit):
+    """Identify the unidentified cells of ``m[r0:r1, c0:c1]`` within ``radius`` of (px, py).
+
+    The test is ``Grid.window``'s, ``dy**2 + dx**2 <= radius**2`` on cell centres.
+    Marks the changed rows and columns (flags indexed from r0 and c0, zeroed by the
+    caller); returns the number of cells identified.
+    """
+    r2 = radius * radius
+    n = 0
+    for r in range(r0, r1):
+        dy = yc[r] - py
+        dy2 = dy**2
+        for c in range(c0, c1):
+            if m[r, c] != 0:
+                continue
+            dx = xc[c] - px
+            if dy2 + dx**2 <= r2:
+                m[r, c] = 1
+                rows_hit[r - r0] = True
+                cols_hit[c - c0] = True
+                n += 1
+    return n

@@ -486,7 +486,8 @@ class Agent:
         )
         # After every exchange the view holds all of M_i, so only cells changed since then
         # can be new to j: compare their bounding box, not the whole grid (same delta).
-        win = src.window_changed_since(self._compared.get(j, -1))
+        # Before the first exchange: every cell the map ever changed (count 0 = empty map).
+        win = src.window_changed_since(self._compared.get(j, 0))
         self._compared[j] = src.changes
         if full:
             win = (slice(None), slice(None))
