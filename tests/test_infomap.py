@@ -425,3 +425,38 @@ def test_a_region_that_does_not_fit_its_window_is_refused():
         m.merge(np.ones((2, 3), np.int8), slice(3, 5), slice(0, 3))
     with pytest.raises(ValueError, match="does not fit"):
         join_into(m.m, np.ones((1, 1), np.int8), slice(0, 1), slice(4, 5))
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    before=merge_scenarios(),
+    after=merge_scenarios(),
+    noise=hnp.arrays(np.int8, (8, 8), elements=VALUES),
+    tell_all=st.booleans(),
+)
+def test_delta_since_is_what_a_peer_that_had_the_map_lacks(before, after, noise, tell_all):
+    """A peer's view holds the map as it was at count ``since`` (and more of its own):
+    the delta over the tiles changed since is exactly what the view lacks."""
+    m = InformationMap(Grid(x0=0.0, y0=0.0, cell=1.0, nx=40, ny=40))
+    for (rows, cols), region in before[1]:  # somewhere in the first tile
+        m.merge(region, rows, cols)
+    view = np.zeros((40, 40), np.int8)
+    view[:8, :8] = noise
+    view = join(view, m.m)
+    since = m.changes
+    for (rows, cols), region in after[1]:  # and in a tile far away
+        m.merge(
+            region, slice(rows.start + 20, rows.stop + 20), slice(cols.start + 25, cols.stop + 25)
+        )
+    old_view = view.copy()
+    got = m.delta_since(view, since if not tell_all else 0, tell_all=tell_all)
+    told = np.where((m.m != 0) if tell_all else newer(m.m, old_view), m.m, 0).astype(np.int8)
+    np.testing.assert_array_equal(view, join(old_view, m.m))
+    if not told.any():
+        assert got is None
+        return
+    region, r0, c0 = got
+    placed = np.zeros_like(told)
+    placed[r0 : r0 + region.shape[0], c0 : c0 + region.shape[1]] = region
+    np.testing.assert_array_equal(placed, told)
+    assert region[0].any() and region[-1].any() and region[:, 0].any() and region[:, -1].any()

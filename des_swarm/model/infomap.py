@@ -11,13 +11,16 @@ from __future__ import annotations
 
 import numpy as np
 
-from .kernels import delta_window, join_window
+from .kernels import delta_tiles, delta_window, join_window
 from .kernels import sense_disc as _sense_disc
 from .world import Grid
 
 UNIDENTIFIED = 0
 IDENTIFIED = 1
 OCCUPIED = -1
+
+TILE = 16
+"""Side (cells) of the tiles whose changes a map records for its deltas."""
 
 
 def rank(m: np.ndarray) -> np.ndarray:
@@ -76,14 +79,21 @@ class InformationMap:
         # Which rows and columns changed when: a running count of changes and, per row and
         # per column, the count at its last change. A map exchange compares only the window
         # changed since the last one.
+        # The same per tile of TILE x TILE cells (for each change, the tiles of the box of
+        # its rows and columns): a delta scans only the tiles changed since (:meth:`delta_since`).
         self.changes = 0
         self.row_change = np.zeros(grid.ny, dtype=np.int64)
         self.col_change = np.zeros(grid.nx, dtype=np.int64)
+        self.tile_change = np.zeros((-(-grid.ny // TILE), -(-grid.nx // TILE)), dtype=np.int64)
 
-    def _touch(self, rows: np.ndarray | slice, cols: np.ndarray | slice) -> None:
+    def _touch(self, rows: np.ndarray, cols: np.ndarray) -> None:
+        """Record a change of the cells in ``rows`` x ``cols`` (index arrays, not empty)."""
         self.changes += 1
         self.row_change[rows] = self.changes
         self.col_change[cols] = self.changes
+        t0, t1 = int(rows.min()) // TILE, int(rows.max()) // TILE + 1
+        k0, k1 = int(cols.min()) // TILE, int(cols.max()) // TILE + 1
+        self.tile_change[t0:t1, k0:k1] = self.changes
 
     def rows_changed_since(self, changes: int) -> np.ndarray:
         """Rows modified after the map's change count was ``changes``."""
@@ -160,6 +170,23 @@ class InformationMap:
         if n:
             self._touch(r0 + np.flatnonzero(rows_hit), c0 + np.flatnonzero(cols_hit))
         return n
+
+    def delta_since(
+        self, view: np.ndarray, changes: int, tell_all: bool = False
+    ) -> tuple[np.ndarray, int, int] | None:
+        """:meth:`delta` over the tiles changed after the count was ``changes``.
+
+        A map exchange's delta: after an exchange the peer's view holds every cell
+        of M_i, so only cells changed since can be new to it, and they lie in the
+        tiles changed since (``changes = 0``: every tile the map ever changed). The
+        cost follows the changed tiles, not the grid.
+        """
+        region, a0, b0 = delta_tiles(
+            rank(self.m), rank(view), self.tile_change, changes, TILE, tell_all
+        )
+        if region.size == 0:
+            return None
+        return region.view(np.int8), int(a0), int(b0)
 
     def delta(
         self, view: np.ndarray, window: tuple[slice, slice], tell_all: bool = False

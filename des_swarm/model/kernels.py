@@ -528,3 +528,42 @@ def sense_disc(m, r0, r1, c0, c1, xc, yc, px, py, radius, rows_hit, cols_hit):
                 cols_hit[c - c0] = True
                 n += 1
     return n
+
+
+@njit(cache=True)
+def delta_tiles(mine, view, tile_change, since, tile, tell_all):
+    """:func:`delta_window` over the tiles (``tile`` x ``tile`` cells) changed after ``since``.
+
+    ``tile_change[a, b]`` is the change count at the last change of tile (a, b).
+    Returns (region, row, col) as :func:`delta_window`, and joins the view in place.
+    """
+    ny, nx = mine.shape
+    nty, ntx = tile_change.shape
+    a0, a1, b0, b1 = ny, 0, nx, 0
+    for ta in range(nty):
+        for tb in range(ntx):
+            if tile_change[ta, tb] <= since:
+                continue
+            for r in range(ta * tile, min((ta + 1) * tile, ny)):
+                for c in range(tb * tile, min((tb + 1) * tile, nx)):
+                    x = mine[r, c]
+                    if x != 0 and (tell_all or x > view[r, c]):
+                        a0 = min(a0, r)
+                        a1 = max(a1, r + 1)
+                        b0 = min(b0, c)
+                        b1 = max(b1, c + 1)
+    if a1 <= a0:
+        return np.zeros((0, 0), dtype=np.uint8), 0, 0
+    region = np.zeros((a1 - a0, b1 - b0), dtype=np.uint8)
+    for ta in range(a0 // tile, (a1 - 1) // tile + 1):
+        for tb in range(b0 // tile, (b1 - 1) // tile + 1):
+            if tile_change[ta, tb] <= since:
+                continue
+            for r in range(max(ta * tile, a0), min((ta + 1) * tile, a1)):
+                for c in range(max(tb * tile, b0), min((tb + 1) * tile, b1)):
+                    x = mine[r, c]
+                    if x != 0 and (tell_all or x > view[r, c]):
+                        region[r - a0, c - b0] = x
+                        if x > view[r, c]:
+                            view[r, c] = x
+    return region, a0, b0

@@ -485,16 +485,14 @@ class Agent:
             refresh is not None and now - self._last_full.get(j, -refresh) >= refresh
         )
         # After every exchange the view holds all of M_i, so only cells changed since then
-        # can be new to j: compare their bounding box, not the whole grid (same delta).
-        # Before the first exchange: every cell the map ever changed (count 0 = empty map).
-        win = src.window_changed_since(self._compared.get(j, 0))
+        # can be new to j: compare the tiles changed since, not the whole grid (same delta).
+        # Before the first exchange (and for a full map): every tile the map ever changed.
+        since = self._compared.get(j, 0)
         self._compared[j] = src.changes
         if full:
-            win = (slice(None), slice(None))
+            since = 0
             self._last_full[j] = now
-        elif win is None:
-            return
-        delta = src.delta(view, win, tell_all=full)  # also joins what it tells into the view
+        delta = src.delta_since(view, since, tell_all=full)  # also joins it into the view
         if delta is None:
             return
         region, r0, k0 = delta
