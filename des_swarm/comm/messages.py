@@ -106,6 +106,8 @@ def decode_map(payload: bytes) -> tuple[slice, slice, np.ndarray]:
 
 def _encode_band(region: np.ndarray, first_row: int, first_col: int) -> bytes:
     """:func:`encode_map` of ``region`` cut to the columns it tells (all if it tells nothing)."""
+    if region.shape[1] and region[:, 0].any() and region[:, -1].any():  # already cut
+        return encode_map(region, first_row, first_col)
     cols = np.flatnonzero(region.any(axis=0))
     if len(cols) == 0 or (cols[0] == 0 and cols[-1] == region.shape[1] - 1):
         return encode_map(region, first_row, first_col)
