@@ -1,4 +1,7 @@
-"""Compiled kernels of the physics step: contacts, neighbours, control law, integration.
+"""Compiled kernels: the physics step and the agents' sensing, targets and map deltas.
+
+Physics: contacts, neighbours, control law, integration. Agents: target
+selection, disc sensing, map deltas and merges (last sections).
 
 The same arithmetic as the array functions of :mod:`des_swarm.model.world`
 (``World.contacts``) and :mod:`des_swarm.model.control` (``control_input``),
@@ -13,6 +16,12 @@ Neighbour queries go through a cell list (cells of side ``neighbour_range``,
 agents sorted by cell, each agent looks at the 3 x 3 cells round its own), so
 one step costs O(n) at constant density instead of the (n, n) distance matrix.
 Small teams (:data:`BRUTE_FORCE`) use the plain double loop.
+
+The agent kernels are the inner loops of :func:`des_swarm.model.targeting.select`
+(:func:`best_cell`, against the array ``targeting._best``) and of
+:class:`des_swarm.model.infomap.InformationMap` (:func:`sense_disc`,
+:func:`delta_window`, :func:`delta_tiles`, :func:`join_window`); they give
+the same cells, in the same order, as the array code they replace.
 """
 
 from __future__ import annotations
