@@ -10,6 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
+from des_swarm.comm.messages import decode_map, encode_map
 from des_swarm.model.infomap import (
     IDENTIFIED,
     OCCUPIED,
@@ -17,6 +18,7 @@ from des_swarm.model.infomap import (
     InformationMap,
     join,
     join_all,
+    join_into,
     newer,
     rank,
 )
@@ -108,15 +110,18 @@ def _grid(rows: int, cols: int) -> Grid:
 
 @st.composite
 def merge_scenarios(draw):
-    """A base map, map deltas (row slices), and a delivery with reorder, duplicates, delay."""
+    """A base map, map deltas (windows of rows and columns, as map messages carry them),
+    and a delivery with reorder, duplicates, delay."""
     rows, cols = draw(st.integers(1, 8)), draw(st.integers(1, 8))
     base = draw(hnp.arrays(np.int8, (rows, cols), elements=VALUES))
     deltas = []
     for _ in range(draw(st.integers(1, 6))):
         r0 = draw(st.integers(0, rows - 1))
         r1 = draw(st.integers(r0 + 1, rows))
-        region = draw(hnp.arrays(np.int8, (r1 - r0, cols), elements=VALUES))
-        deltas.append((slice(r0, r1), region))
+        c0 = draw(st.integers(0, cols - 1))
+        c1 = draw(st.integers(c0 + 1, cols))
+        region = draw(hnp.arrays(np.int8, (r1 - r0, c1 - c0), elements=VALUES))
+        deltas.append(((slice(r0, r1), slice(c0, c1)), region))
     k = len(deltas)
     # every message arrives at least once; some twice or more; a dropped one is
     # redelivered later (the permutation puts its copies anywhere)
@@ -126,11 +131,14 @@ def merge_scenarios(draw):
 
 
 def _deliver(base, deltas, order) -> InformationMap:
+    """Deliver the deltas in ``order``, each through the map message encoding."""
     m = InformationMap(_grid(*base.shape))
     m.m[:] = base
     for idx in order:
-        rows, region = deltas[idx]
-        m.merge(region, rows)
+        (rows, cols), region = deltas[idx]
+        got_rows, got_cols, got = decode_map(encode_map(region, rows.start, cols.start))
+        assert (got_rows, got_cols) == (rows, cols)
+        m.merge(got, got_rows, got_cols)
     return m
 
 
@@ -143,9 +151,9 @@ def test_merge_independent_of_order_duplication_and_delay(scenario):
     np.testing.assert_array_equal(shuffled.m, in_order.m)
     # and it is the join of the base with every delta placed in a full-size map
     expected = base.copy()
-    for rows, region in deltas:
+    for window, region in deltas:
         full = np.zeros_like(base)
-        full[rows] = region
+        full[window] = region
         expected = _join_ref(expected, full)
     np.testing.assert_array_equal(in_order.m, expected)
 
@@ -156,13 +164,13 @@ def test_merge_returns_changed_count_and_redelivery_changes_nothing(scenario):
     base, deltas, _ = scenario
     m = InformationMap(_grid(*base.shape))
     m.m[:] = base
-    for rows, region in deltas:
+    for (rows, cols), region in deltas:
         before = m.m.copy()
-        n = m.merge(region, rows)
+        n = m.merge(region, rows, cols)
         assert n == int(np.count_nonzero(m.m != before))
         assert (_rank(m.m) >= _rank(before)).all()
         # the same message again: nothing to learn
-        assert m.merge(region, rows) == 0
+        assert m.merge(region, rows, cols) == 0
     assert m.m.dtype == np.int8
 
 
@@ -172,6 +180,40 @@ def test_merge_touches_only_its_rows():
     assert m.merge(region, slice(1, 3)) == 8
     assert (m.m[1:3] == IDENTIFIED).all()
     assert (m.m[[0, 3, 4]] == UNIDENTIFIED).all()
+
+
+def test_merge_touches_only_its_window_and_records_its_rows_and_columns():
+    m = InformationMap(_grid(6, 9))
+    assert m.window_changed_since(-1) == (slice(0, 6), slice(0, 9))  # every row and column
+    since = m.changes
+    assert since == 0 and m.window_changed_since(since) is None  # an empty map: nothing
+    region = np.array([[0, 1, 0], [0, 0, -1]], np.int8)
+    assert m.merge(region, slice(2, 4), slice(5, 8)) == 2
+    expected = np.zeros((6, 9), np.int8)
+    expected[2, 6], expected[3, 7] = IDENTIFIED, OCCUPIED
+    np.testing.assert_array_equal(m.m, expected)
+    assert m.window_changed_since(since) == (slice(2, 4), slice(6, 8))
+
+
+@settings(max_examples=40, deadline=None)
+@given(merge_scenarios())
+def test_changed_window_holds_every_changed_cell(scenario):
+    """What a map exchange relies on: cells changed since a count lie in the window."""
+    base, deltas, _ = scenario
+    m = InformationMap(_grid(*base.shape))
+    since = m.changes
+    for (rows, cols), region in deltas:
+        m.merge(region, rows, cols)
+    changed = m.m != 0
+    win = m.window_changed_since(since)
+    if not changed.any():
+        assert win is None
+        return
+    outside = changed.copy()
+    outside[win] = False
+    assert not outside.any()
+    r, c = np.nonzero(changed)  # and it is the bounding box, no larger
+    assert win == (slice(r.min(), r.max() + 1), slice(c.min(), c.max() + 1))
 
 
 def test_merge_never_downgrades_occupied():
@@ -343,3 +385,78 @@ def test_values_stay_in_lattice_and_knowledge_only_grows(ops):
         assert m.m.dtype == np.int8
         assert set(np.unique(m.m)) <= {-1, 0, 1}
         assert (_rank(m.m) >= _rank(before)).all()
+
+
+# ----------------------------------------------------------------------------- map deltas
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    mine=hnp.arrays(np.int8, (7, 9), elements=VALUES),
+    view=hnp.arrays(np.int8, (7, 9), elements=VALUES),
+    window=st.tuples(st.integers(0, 7), st.integers(0, 7), st.integers(0, 9), st.integers(0, 9)),
+    tell_all=st.booleans(),
+)
+def test_delta_is_what_the_view_lacks_in_the_window_and_joins_it(mine, view, window, tell_all):
+    """InformationMap.delta (compiled) against the array definition of a map delta."""
+    a, b, c, d = window
+    rows, cols = slice(min(a, b), max(a, b)), slice(min(c, d), max(c, d))
+    m = InformationMap(_grid(7, 9))
+    m.m[:] = mine
+    got_view = view.copy()
+    got = m.delta(got_view, (rows, cols), tell_all=tell_all)
+    tell = np.zeros((7, 9), bool)
+    tell[rows, cols] = ((mine != 0) if tell_all else newer(mine, view))[rows, cols]
+    told = np.where(tell, mine, 0).astype(np.int8)
+    np.testing.assert_array_equal(got_view, join(view, told))
+    if not tell.any():
+        assert got is None
+        return
+    region, r0, c0 = got
+    r, c = np.nonzero(tell)
+    assert (r0, c0) == (r.min(), c.min()) and region.shape == (np.ptp(r) + 1, np.ptp(c) + 1)
+    np.testing.assert_array_equal(region, told[r0 : r.max() + 1, c0 : c.max() + 1])
+    assert region.dtype == np.int8
+
+
+def test_a_region_that_does_not_fit_its_window_is_refused():
+    m = InformationMap(_grid(4, 4))
+    with pytest.raises(ValueError, match=r"shape \(2, 3\) does not fit the window rows 3:5"):
+        m.merge(np.ones((2, 3), np.int8), slice(3, 5), slice(0, 3))
+    with pytest.raises(ValueError, match="does not fit"):
+        join_into(m.m, np.ones((1, 1), np.int8), slice(0, 1), slice(4, 5))
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    before=merge_scenarios(),
+    after=merge_scenarios(),
+    noise=hnp.arrays(np.int8, (8, 8), elements=VALUES),
+    tell_all=st.booleans(),
+)
+def test_delta_since_is_what_a_peer_that_had_the_map_lacks(before, after, noise, tell_all):
+    """A peer's view holds the map as it was at count ``since`` (and more of its own):
+    the delta over the tiles changed since is exactly what the view lacks."""
+    m = InformationMap(Grid(x0=0.0, y0=0.0, cell=1.0, nx=40, ny=40))
+    for (rows, cols), region in before[1]:  # somewhere in the first tile
+        m.merge(region, rows, cols)
+    view = np.zeros((40, 40), np.int8)
+    view[:8, :8] = noise
+    view = join(view, m.m)
+    since = m.changes
+    for (rows, cols), region in after[1]:  # and in a tile far away
+        m.merge(
+            region, slice(rows.start + 20, rows.stop + 20), slice(cols.start + 25, cols.stop + 25)
+        )
+    old_view = view.copy()
+    got = m.delta_since(view, since if not tell_all else 0, tell_all=tell_all)
+    told = np.where((m.m != 0) if tell_all else newer(m.m, old_view), m.m, 0).astype(np.int8)
+    np.testing.assert_array_equal(view, join(old_view, m.m))
+    if not told.any():
+        assert got is None
+        return
+    region, r0, c0 = got
+    placed = np.zeros_like(told)
+    placed[r0 : r0 + region.shape[0], c0 : c0 + region.shape[1]] = region
+    np.testing.assert_array_equal(placed, told)
+    assert region[0].any() and region[-1].any() and region[:, 0].any() and region[:, -1].any()

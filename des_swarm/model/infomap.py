@@ -11,11 +11,16 @@ from __future__ import annotations
 
 import numpy as np
 
+from .kernels import delta_tiles, delta_window, join_window
+from .kernels import sense_disc as _sense_disc
 from .world import Grid
 
 UNIDENTIFIED = 0
 IDENTIFIED = 1
 OCCUPIED = -1
+
+TILE = 16
+"""Side (cells) of the tiles whose changes a map records for its deltas."""
 
 
 def rank(m: np.ndarray) -> np.ndarray:
@@ -40,6 +45,26 @@ def join_all(maps: list[np.ndarray]) -> np.ndarray:
     return r.view(np.int8)
 
 
+def join_into(m: np.ndarray, region: np.ndarray, rows: slice, cols: slice) -> None:
+    """Join ``region`` into the window ``rows`` x ``cols`` of ``m``, in place (no bookkeeping)."""
+    r0, c0 = _corner(m.shape, region.shape, rows, cols)
+    hit_r = np.zeros(region.shape[0], dtype=np.bool_)
+    hit_c = np.zeros(region.shape[1], dtype=np.bool_)
+    join_window(rank(m), rank(np.ascontiguousarray(region)), r0, c0, hit_r, hit_c)
+
+
+def _corner(shape: tuple[int, ...], region: tuple[int, ...], rows: slice, cols: slice):
+    """First row and column of the window ``rows`` x ``cols``, checked to fit ``region``."""
+    r0, r1, dr = rows.indices(shape[0])
+    c0, c1, dc = cols.indices(shape[1])
+    if dr != 1 or dc != 1 or region != (r1 - r0, c1 - c0):
+        raise ValueError(
+            f"map region of shape {region} does not fit the window rows {rows.start}:"
+            f"{rows.stop}, columns {cols.start}:{cols.stop} of a {shape[0]} x {shape[1]} map"
+        )
+    return r0, c0
+
+
 def newer(mine: np.ndarray, theirs: np.ndarray) -> np.ndarray:
     """Cells where ``mine`` knows strictly more than ``theirs`` (bool mask)."""
     return rank(mine) > rank(theirs)
@@ -51,32 +76,61 @@ class InformationMap:
     def __init__(self, grid: Grid):
         self.grid = grid
         self.m = np.zeros(grid.shape, dtype=np.int8)
-        # Which rows changed when: a running count of changes and, per row, the count at its
-        # last change. A map exchange compares only the rows changed since the last one.
+        # Which rows and columns changed when: a running count of changes and, per row and
+        # per column, the count at its last change. A map exchange compares only the window
+        # changed since the last one.
+        # The same per tile of TILE x TILE cells (for each change, the tiles of the box of
+        # its rows and columns): a delta scans only the tiles changed since (:meth:`delta_since`).
         self.changes = 0
         self.row_change = np.zeros(grid.ny, dtype=np.int64)
+        self.col_change = np.zeros(grid.nx, dtype=np.int64)
+        self.tile_change = np.zeros((-(-grid.ny // TILE), -(-grid.nx // TILE)), dtype=np.int64)
 
-    def _touch(self, rows: np.ndarray | slice) -> None:
+    def _touch(self, rows: np.ndarray, cols: np.ndarray) -> None:
+        """Record a change of the cells in ``rows`` x ``cols`` (index arrays, not empty)."""
         self.changes += 1
         self.row_change[rows] = self.changes
+        self.col_change[cols] = self.changes
+        t0, t1 = int(rows.min()) // TILE, int(rows.max()) // TILE + 1
+        k0, k1 = int(cols.min()) // TILE, int(cols.max()) // TILE + 1
+        self.tile_change[t0:t1, k0:k1] = self.changes
 
     def rows_changed_since(self, changes: int) -> np.ndarray:
         """Rows modified after the map's change count was ``changes``."""
         return np.flatnonzero(self.row_change > changes)
 
+    def window_changed_since(self, changes: int) -> tuple[slice, slice] | None:
+        """Bounding box (rows, columns) of the cells modified after the count was ``changes``.
+
+        Every such cell lies in a row and a column touched since, so in this box;
+        ``None`` if nothing changed. The count of an empty map is 0, so
+        ``window_changed_since(0)`` is the box of every cell the map ever learnt
+        (every write goes through the methods here, which record it).
+        """
+        rows = np.flatnonzero(self.row_change > changes)
+        if len(rows) == 0:
+            return None
+        cols = np.flatnonzero(self.col_change > changes)
+        return slice(int(rows[0]), int(rows[-1]) + 1), slice(int(cols[0]), int(cols[-1]) + 1)
+
     def sense_disc(self, p: np.ndarray, r_s: float) -> int:
         """Cells with ``||x_{mu,nu} - p_i|| <= r_s`` become identified (Sec. 4.2, Fig. 2).
 
-        Only the window around ``p`` is touched. Returns the number of cells that
-        were unidentified before.
+        Only the window around ``p`` is touched (compiled: one pass, the test of
+        ``Grid.window``). Returns the number of cells that were unidentified before.
         """
-        rows, cols, disc = self.grid.window(p, r_s)
-        win = self.m[rows, cols]
-        fresh = disc & (win == UNIDENTIFIED)
-        n = int(fresh.sum())
+        rows, cols = self.grid.square(p, r_s)
+        rows_hit = np.zeros(rows.stop - rows.start, dtype=np.bool_)
+        cols_hit = np.zeros(cols.stop - cols.start, dtype=np.bool_)
+        g = self.grid
+        n = _sense_disc(
+            self.m, rows.start, rows.stop, cols.start, cols.stop, g.xc, g.yc,
+            float(p[0]), float(p[1]), float(r_s), rows_hit, cols_hit,
+        )  # fmt: skip
         if n:
-            win[fresh] = IDENTIFIED
-            self._touch(rows.start + np.flatnonzero(fresh.any(axis=1)))
+            self._touch(
+                rows.start + np.flatnonzero(rows_hit), cols.start + np.flatnonzero(cols_hit)
+            )
         return n
 
     def occupy(self, points: np.ndarray) -> int:
@@ -89,7 +143,7 @@ class InformationMap:
         new = cells[flat[cells] != OCCUPIED]
         if len(new):
             flat[new] = OCCUPIED
-            self._touch(new // self.grid.nx)
+            self._touch(new // self.grid.nx, new % self.grid.nx)
         return len(new)
 
     def occupy_mask(self, mask: np.ndarray) -> int:
@@ -98,18 +152,63 @@ class InformationMap:
         fresh = int(np.count_nonzero(new))
         if fresh:
             self.m[new] = OCCUPIED
-            self._touch(np.flatnonzero(new.any(axis=1)))
+            self._touch(np.flatnonzero(new.any(axis=1)), np.flatnonzero(new.any(axis=0)))
         return fresh
 
-    def merge(self, region: np.ndarray, rows: slice = slice(None)) -> int:
-        """Join a received map region into M_i. Returns the number of cells that changed."""
-        mine = self.m[rows]
-        changed = newer(region, mine)
-        n = int(np.count_nonzero(changed))
+    def merge(
+        self, region: np.ndarray, rows: slice = slice(None), cols: slice = slice(None)
+    ) -> int:
+        """Join a received map region (the window ``rows`` x ``cols``) into M_i.
+
+        Only the window is read and written. Returns the number of cells that changed.
+        """
+        r0, c0 = _corner(self.m.shape, region.shape, rows, cols)
+        region = np.ascontiguousarray(region)
+        rows_hit = np.zeros(region.shape[0], dtype=np.bool_)
+        cols_hit = np.zeros(region.shape[1], dtype=np.bool_)
+        n = join_window(rank(self.m), rank(region), r0, c0, rows_hit, cols_hit)
         if n:
-            mine[changed] = region[changed]
-            self._touch(np.arange(self.grid.ny)[rows][changed.any(axis=1)])
+            self._touch(r0 + np.flatnonzero(rows_hit), c0 + np.flatnonzero(cols_hit))
         return n
+
+    def delta_since(
+        self, view: np.ndarray, changes: int, tell_all: bool = False
+    ) -> tuple[np.ndarray, int, int] | None:
+        """:meth:`delta` over the tiles changed after the count was ``changes``.
+
+        A map exchange's delta: after an exchange the peer's view holds every cell
+        of M_i, so only cells changed since can be new to it, and they lie in the
+        tiles changed since (``changes = 0``: every tile the map ever changed). The
+        cost follows the changed tiles, not the grid.
+        """
+        region, a0, b0 = delta_tiles(
+            rank(self.m), rank(view), self.tile_change, changes, TILE, tell_all
+        )
+        if region.size == 0:
+            return None
+        return region.view(np.int8), int(a0), int(b0)
+
+    def delta(
+        self, view: np.ndarray, window: tuple[slice, slice], tell_all: bool = False
+    ) -> tuple[np.ndarray, int, int] | None:
+        """What to send a peer known to have ``view``, and join it into ``view``.
+
+        Args:
+            view: What the peer is known to have (grid shape, int8); updated in place.
+            window: The rows and columns to look at (e.g. :meth:`window_changed_since`).
+            tell_all: Send every known cell of the window, not only those the view lacks.
+
+        Returns:
+            (region, first row, first column): the cells to tell, cut to their
+            bounding box (0 elsewhere); ``None`` if there is nothing to tell.
+        """
+        rows, cols = window
+        r0, r1, _ = rows.indices(self.grid.ny)
+        c0, c1, _ = cols.indices(self.grid.nx)
+        region, a0, b0 = delta_window(rank(self.m), rank(view), r0, r1, c0, c1, tell_all)
+        if region.size == 0:
+            return None
+        return region.view(np.int8), int(a0), int(b0)
 
     def value_at(self, point: np.ndarray) -> int:
         """``m_i`` of the cell holding ``point``."""

@@ -1,4 +1,7 @@
-"""Compiled kernels of the physics step: contacts, neighbours, control law, integration.
+"""Compiled kernels: the physics step and the agents' sensing, targets and map deltas.
+
+Physics: contacts, neighbours, control law, integration. Agents: target
+selection, disc sensing, map deltas and merges (last sections).
 
 The same arithmetic as the array functions of :mod:`des_swarm.model.world`
 (``World.contacts``) and :mod:`des_swarm.model.control` (``control_input``),
@@ -13,6 +16,12 @@ Neighbour queries go through a cell list (cells of side ``neighbour_range``,
 agents sorted by cell, each agent looks at the 3 x 3 cells round its own), so
 one step costs O(n) at constant density instead of the (n, n) distance matrix.
 Small teams (:data:`BRUTE_FORCE`) use the plain double loop.
+
+The agent kernels are the inner loops of :func:`des_swarm.model.targeting.select`
+(:func:`best_cell`, against the array ``targeting._best``) and of
+:class:`des_swarm.model.infomap.InformationMap` (:func:`sense_disc`,
+:func:`delta_window`, :func:`delta_tiles`, :func:`join_window`); they give
+the same cells, in the same order, as the array code they replace.
 """
 
 from __future__ import annotations
@@ -392,3 +401,178 @@ def absorb(m, row_change, since, team, row_known):
     for r in range(ny):
         total += row_known[r]
     return total
+
+
+# -- target selection (eqs. 14-16) ------------------------------------------------------------
+@njit(cache=True)
+def best_cell(m, r0, r1, c0, c1, xc, yc, p, p_t, neighbours, exclude, exclude_radius, r_s, k1, k2):
+    """Best unidentified cell of the window ``m[r0:r1, c0:c1]``, as ``targeting._best``.
+
+    One pass over the window in row-major order (the order of ``np.nonzero``),
+    keeping the first cell of least cost ``k1 ||p - x|| + k2 ||p_t - x||`` at each
+    relaxation level (0: X~_i, far from the agent, in its Voronoi cell and
+    outside the excluded discs; 1: far and not excluded; 2: not excluded; 3: far;
+    4: any). Returns (level, cost, x, y) of the strictest level that has a cell,
+    level -1 if the window holds no unidentified cell.
+    """
+    best = np.full(5, np.inf)
+    bx = np.zeros(5)
+    by = np.zeros(5)
+    found = np.zeros(5, dtype=np.bool_)
+    px, py, tx, ty = p[0], p[1], p_t[0], p_t[1]
+    for r in range(r0, r1):
+        y = yc[r]
+        for c in range(c0, c1):
+            if m[r, c] != 0:
+                continue
+            x = xc[c]
+            d_self = math.hypot(x - px, y - py)
+            cost = k1 * d_self + k2 * math.hypot(x - tx, y - ty)
+            far = d_self > r_s
+            voronoi = True
+            for q in range(neighbours.shape[0]):
+                if not math.hypot(x - neighbours[q, 0], y - neighbours[q, 1]) >= d_self:
+                    voronoi = False
+                    break
+            allowed = True
+            for e in range(exclude.shape[0]):
+                if not math.hypot(x - exclude[e, 0], y - exclude[e, 1]) >= exclude_radius:
+                    allowed = False
+                    break
+            for level in range(5):
+                if level == 0:
+                    ok = allowed and far and voronoi
+                elif level == 1:
+                    ok = allowed and far
+                elif level == 2:
+                    ok = allowed
+                elif level == 3:
+                    ok = far
+                else:
+                    ok = True
+                if ok and (not found[level] or cost < best[level]):
+                    found[level] = True
+                    best[level] = cost
+                    bx[level] = x
+                    by[level] = y
+    for level in range(5):
+        if found[level]:
+            return level, best[level], bx[level], by[level]
+    return -1, np.inf, 0.0, 0.0
+
+
+# -- information maps (Sec. 4.2) ---------------------------------------------------------------
+# Maps enter as their lattice rank (``infomap.rank``: uint8 views, 0 < 1 < 255), so the join
+# is a maximum and "knows more" is a plain comparison.
+@njit(cache=True)
+def delta_window(mine, view, r0, r1, c0, c1, tell_all):
+    """The cells of ``mine[r0:r1, c0:c1]`` to send to a peer known to have ``view``.
+
+    A cell is told if ``mine`` knows it and (``tell_all``) or it ranks above the
+    view. Returns (region, row, col): the told cells cut to their bounding box
+    (0 elsewhere) and its corner, or an empty region if nothing is told. The view
+    is joined with what is told, in place.
+    """
+    a0, a1, b0, b1 = r1, r0, c1, c0
+    for r in range(r0, r1):
+        for c in range(c0, c1):
+            x = mine[r, c]
+            if x != 0 and (tell_all or x > view[r, c]):
+                a0 = min(a0, r)
+                a1 = max(a1, r + 1)
+                b0 = min(b0, c)
+                b1 = max(b1, c + 1)
+    if a1 <= a0:
+        return np.zeros((0, 0), dtype=np.uint8), r0, c0
+    region = np.zeros((a1 - a0, b1 - b0), dtype=np.uint8)
+    for r in range(a0, a1):
+        for c in range(b0, b1):
+            x = mine[r, c]
+            if x != 0 and (tell_all or x > view[r, c]):
+                region[r - a0, c - b0] = x
+                if x > view[r, c]:
+                    view[r, c] = x
+    return region, a0, b0
+
+
+@njit(cache=True)
+def join_window(m, region, r0, c0, rows_hit, cols_hit):
+    """Join ``region`` into ``m`` at (r0, c0), in place; returns the number of cells changed.
+
+    ``rows_hit`` and ``cols_hit`` (zeroed by the caller, one flag per row and
+    column of the region) mark the rows and columns that changed.
+    """
+    n = 0
+    for r in range(region.shape[0]):
+        for c in range(region.shape[1]):
+            x = region[r, c]
+            if x > m[r0 + r, c0 + c]:
+                m[r0 + r, c0 + c] = x
+                rows_hit[r] = True
+                cols_hit[c] = True
+                n += 1
+    return n
+
+
+@njit(cache=True)
+def sense_disc(m, r0, r1, c0, c1, xc, yc, px, py, radius, rows_hit, cols_hit):
+    """Identify the unidentified cells of ``m[r0:r1, c0:c1]`` within ``radius`` of (px, py).
+
+    The test is ``Grid.window``'s, ``dy**2 + dx**2 <= radius**2`` on cell centres.
+    Marks the changed rows and columns (flags indexed from r0 and c0, zeroed by the
+    caller); returns the number of cells identified.
+    """
+    r2 = radius * radius
+    n = 0
+    for r in range(r0, r1):
+        dy = yc[r] - py
+        dy2 = dy**2
+        for c in range(c0, c1):
+            if m[r, c] != 0:
+                continue
+            dx = xc[c] - px
+            if dy2 + dx**2 <= r2:
+                m[r, c] = 1
+                rows_hit[r - r0] = True
+                cols_hit[c - c0] = True
+                n += 1
+    return n
+
+
+@njit(cache=True)
+def delta_tiles(mine, view, tile_change, since, tile, tell_all):
+    """:func:`delta_window` over the tiles (``tile`` x ``tile`` cells) changed after ``since``.
+
+    ``tile_change[a, b]`` is the change count at the last change of tile (a, b).
+    Returns (region, row, col) as :func:`delta_window`, and joins the view in place.
+    """
+    ny, nx = mine.shape
+    nty, ntx = tile_change.shape
+    a0, a1, b0, b1 = ny, 0, nx, 0
+    for ta in range(nty):
+        for tb in range(ntx):
+            if tile_change[ta, tb] <= since:
+                continue
+            for r in range(ta * tile, min((ta + 1) * tile, ny)):
+                for c in range(tb * tile, min((tb + 1) * tile, nx)):
+                    x = mine[r, c]
+                    if x != 0 and (tell_all or x > view[r, c]):
+                        a0 = min(a0, r)
+                        a1 = max(a1, r + 1)
+                        b0 = min(b0, c)
+                        b1 = max(b1, c + 1)
+    if a1 <= a0:
+        return np.zeros((0, 0), dtype=np.uint8), 0, 0
+    region = np.zeros((a1 - a0, b1 - b0), dtype=np.uint8)
+    for ta in range(a0 // tile, (a1 - 1) // tile + 1):
+        for tb in range(b0 // tile, (b1 - 1) // tile + 1):
+            if tile_change[ta, tb] <= since:
+                continue
+            for r in range(max(ta * tile, a0), min((ta + 1) * tile, a1)):
+                for c in range(max(tb * tile, b0), min((tb + 1) * tile, b1)):
+                    x = mine[r, c]
+                    if x != 0 and (tell_all or x > view[r, c]):
+                        region[r - a0, c - b0] = x
+                        if x > view[r, c]:
+                            view[r, c] = x
+    return region, a0, b0

@@ -62,7 +62,7 @@ from ..comm.messages import (
 from ..model import targeting
 from ..model.circumnavigation import ROUND, TRACK, Circumnavigator
 from ..model.circumnavigation import Params as NavParams
-from ..model.infomap import OCCUPIED, UNIDENTIFIED, InformationMap, join, newer
+from ..model.infomap import OCCUPIED, UNIDENTIFIED, InformationMap, join_into
 from ..model.recognition import (
     BoundaryStore,
     Circle,
@@ -663,39 +663,30 @@ class Agent:
         """Encode and queue the map message for peer ``j`` (delta or full, ``comm.map_policy``).
 
         What is sent is M_i, or with ``comm.relay = false`` only the cells this
-        agent sensed or filled itself. A message larger than ``radio.mtu`` goes
+        agent sensed or filled itself. The message is the bounding box (rows and
+        columns) of the cells j lacks. A message larger than ``radio.mtu`` goes
         as several packets of row bands (:func:`encode_map_packets`).
         """
         src = self.map if self.own is None else self.own
-        mine = src.m
         view = self._view(j)
         full = self.cfg.comm.map_policy == "full" or (
             refresh is not None and now - self._last_full.get(j, -refresh) >= refresh
         )
-        # After every exchange the view holds all of M_i, so only rows changed since then
-        # can hold cells new to j: compare that band, not the whole grid (same delta).
-        changed = src.rows_changed_since(self._compared.get(j, -1))
+        # After every exchange the view holds all of M_i, so only cells changed since then
+        # can be new to j: compare the tiles changed since, not the whole grid (same delta).
+        # Before the first exchange (and for a full map): every tile the map ever changed.
+        since = self._compared.get(j, 0)
         self._compared[j] = src.changes
         if full:
-            region, b0 = mine, 0
+            since = 0
             self._last_full[j] = now
-        else:
-            if len(changed) == 0:
-                return
-            b0, b1 = int(changed[0]), int(changed[-1]) + 1
-            fresh = newer(mine[b0:b1], view[b0:b1])
-            if not fresh.any():
-                return
-            region = np.where(fresh, mine[b0:b1], 0).astype(np.int8)
-        rows = b0 + np.flatnonzero(region.any(axis=1))
-        if len(rows) == 0:
+        delta = src.delta_since(view, since, tell_all=full)  # also joins it into the view
+        if delta is None:
             return
-        r0, r1 = int(rows[0]), int(rows[-1]) + 1
-        region = region[r0 - b0 : r1 - b0]
-        packets = encode_map_packets(region, r0, self.radio.max_payload)
+        region, r0, k0 = delta
+        packets = encode_map_packets(region, r0, self.radio.max_payload, first_col=k0)
         for k, payload in enumerate(packets):
             self.radio.send(MAP, payload, dest=j, part=k, parts=len(packets))
-        view[r0:r1] = join(view[r0:r1], region)
 
     def _view(self, j: int) -> np.ndarray:
         """What peer j is known to have (created empty on first use, see :func:`_lazy_zeros`)."""
@@ -729,11 +720,10 @@ class Agent:
                 k, pts = decode_boundary(msg.payload)
                 self.boundary.add(k, pts, relay=self.cfg.comm.relay)
             elif msg.kind == MAP:
-                rows, region = decode_map(msg.payload)
-                self.map.merge(region, rows)
+                rows, cols, region = decode_map(msg.payload)
+                self.map.merge(region, rows, cols)
                 # The sender has everything it sent: no need to send it back.
-                view = self._view(msg.sender)
-                view[rows] = join(view[rows], region)
+                join_into(self._view(msg.sender), region, rows, cols)
 
 
 def _lazy_zeros(shape: tuple[int, int]) -> np.ndarray:
