@@ -407,6 +407,7 @@ class RecognitionConfig(_Section):
         "sensed point (an open trace, or the mouth of a bay), unless another obstacle's "
         "boundary or the area's edge lies within 2 d_o of it; inf = the convex hull always",
         *_pos,
+        inf=True,
     )
     arc_fit: bool = _f(
         True,
