@@ -150,7 +150,7 @@ def _parser() -> argparse.ArgumentParser:
     st.add_argument("study", nargs="?", default="experiments/study.toml", help="study TOML file")
     st.add_argument("--out", required=True, help="output directory (reuse it to resume)")
     st.add_argument("--quick", action="store_true", help="the small version (minutes)")
-    st.add_argument("--workers", type=int, default=2, help="parallel runs (default 2)")
+    st.add_argument("--workers", type=int, default=None, help="parallel runs (default 2)")
     st.add_argument("--scheduler", help="address of a Dask scheduler")
     st.add_argument("--dask-local", action="store_true", help="start a dask LocalCluster")
     st.add_argument("--quiet", action="store_true", help="no progress bars")
@@ -348,11 +348,12 @@ def cmd_study(args: argparse.Namespace) -> int:
     """``des-swarm study``."""
     from .study import study
 
+    workers = _workers(args)
     spec = study.load(args.study, quick=args.quick)
     out = study.run(
         spec,
         args.out,
-        workers=args.workers,
+        workers=workers,
         scheduler=args.scheduler,
         dask_local=args.dask_local,
         progress=not args.quiet,
