@@ -27,6 +27,8 @@ from pathlib import Path
 
 import pytest
 
+from des_swarm.results.output import RUN_FILES
+
 WRITERS = 10
 STOPS = 4
 """Writers started, and random stops of each (the last a SIGKILL); the report quotes them."""
@@ -36,6 +38,7 @@ WRITER = textwrap.dedent(
     import sys
     from pathlib import Path
     import des_swarm as ds
+from des_swarm.results.output import RUN_FILES
 
     out = Path(sys.argv[1])
     a = ds.run(ds.load(None, {"sim.t_max": 0.3, "metrics.replay_period": 0.1}), seed=1)
@@ -49,17 +52,8 @@ WRITER = textwrap.dedent(
     """
 )
 
-FILES_B = {
-    "config.toml",
-    "summary.json",
-    "timeseries.csv",
-    "messages.csv",
-    "targets.csv",
-    "events.csv",
-    "tracks.csv",
-    "maps.npz",
-}
-FILES_A = FILES_B | {"replay.npz"}
+FILES_A = set(RUN_FILES)  # run A records a replay
+FILES_B = FILES_A - {"replay.npz"}
 
 
 def _complete_run(out: Path) -> int:
