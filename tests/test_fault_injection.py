@@ -38,7 +38,6 @@ WRITER = textwrap.dedent(
     import sys
     from pathlib import Path
     import des_swarm as ds
-from des_swarm.results.output import RUN_FILES
 
     out = Path(sys.argv[1])
     a = ds.run(ds.load(None, {"sim.t_max": 0.3, "metrics.replay_period": 0.1}), seed=1)
