@@ -5,10 +5,10 @@ Usage::
     des-swarm study --out runs/study                       # the full study (about an hour)
     python analysis/study_results.py runs/study --out docs/results.md
 
-The figures are copied next to the page (``docs/results/``). Every sentence
-of the answers is computed from ``levels.csv``, ``comparisons.csv`` and
-``power.csv``, whose conventions are those of :mod:`des_swarm.study.study_report`;
-nothing is typed in by hand.
+The figures are copied next to the page, into a folder of its name
+(``docs/results/``). Every sentence of the answers is computed from
+``levels.csv``, ``comparisons.csv`` and ``power.csv``, whose conventions are
+those of :mod:`des_swarm.study.study_report`; nothing is typed in by hand.
 """
 
 from __future__ import annotations
@@ -91,6 +91,14 @@ def answer_cooperation(comp: pd.DataFrame, metric: str) -> list[str]:
                 f"- **{team} agents**: every profile, down to `bad`, beats no radio on {metric}"
                 + (f" (`bad` − none: {_diff(worst)})." if worst is not None else ".")
             )
+        elif stop[0] == PROFILE_ORDER[0]:
+            name, r = stop
+            lines.append(
+                f"- **{team} agents**: not even `{name}` beats no radio detectably: "
+                f"{name} − none = "
+                f"{_diff(r)}; minimum detectable effect {r['mde']:.1f} s "
+                f"({100 * r['mde_share']:.0f} % of the no-radio mean). More replications needed."
+            )
         else:
             name, r = stop
             lines.append(
@@ -149,7 +157,11 @@ def answer_claims(out: Path) -> list[str]:
         done = g["completed"].astype(str).str.lower().eq("true").mean()
         cov = g["coverage"].mean()
         rec = [c for c in g.columns if c.startswith("obstacle_") and c.endswith("_recognised_at")]
-        times = ", ".join(f"{c.split('_')[1]}: {g[c].median():.1f} s" for c in rec)
+        times = ", ".join(
+            f"{c.split('_')[1]}: "
+            + (f"{g[c].median():.1f} s" if g[c].notna().any() else "never recognised")
+            for c in rec
+        )
         lines.append(
             f"- `{level}`: {done:.2f} of the runs identify every cell; final coverage "
             f"{cov:.3f} on average; median first recognition per obstacle: {times or '–'}."
@@ -168,7 +180,7 @@ def main() -> int:
     comp = pd.read_csv(args.dir / "comparisons.csv")
     plan = pd.read_csv(args.dir / "power.csv")
     timing = json.loads((args.dir / "timing.json").read_text())
-    figdir = args.out.parent / "results"
+    figdir = args.out.with_suffix("")  # docs/results.md -> docs/results/
     figdir.mkdir(parents=True, exist_ok=True)
     figs = []
     for png in sorted(args.dir.glob("*.png")):
@@ -195,7 +207,8 @@ def main() -> int:
         )
     lines += ["", "## Answers", "", "**Q1. Range, bit rate, latency and loss.**", ""]
     for part in ("profiles", "range_loss", "bitrate_latency"):
-        lines += [f"*{part}*:", "", *answer_radio(comp, part, args.metric), ""]
+        found = answer_radio(comp, part, args.metric) or ["- (not run in this study)"]
+        lines += [f"*{part}*:", "", *found, ""]
     lines += [
         "**Q2. Where cooperation stops paying.**",
         "",
@@ -205,11 +218,11 @@ def main() -> int:
     lines += [
         "**Q3. Which recalculation criteria matter.**",
         "",
-        *answer_recalc(comp, args.metric),
+        *(answer_recalc(comp, args.metric) or ["- (not run in this study)"]),
         "",
     ]
     lines += ["**The paper's claims (Figs. 6-7).**", "", *answer_claims(args.dir), ""]
-    lines += ["## Figures", ""] + [f"![{f}](results/{f})" for f in figs] + [""]
+    lines += ["## Figures", ""] + [f"![{f}]({figdir.name}/{f})" for f in figs] + [""]
     lines += ["## Tables", "", *level_tables(levels)]
     args.out.write_text("\n".join(lines) + "\n")
     return 0

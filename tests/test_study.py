@@ -90,7 +90,7 @@ def test_quick_study_outputs_are_complete_and_consistent(tmp_path, repo_root):
     subprocess.run(cmd, check=True)
     text = page.read_text()
     assert "Q2. Where cooperation stops paying" in text and "**3 agents**" in text
-    assert (tmp_path / "docs" / "results" / "coverage_profiles.png").is_file()
+    assert (tmp_path / "docs" / "results" / "coverage_profiles.png").is_file()  # beside the page
 
 
 def test_quick_selects_parts(tmp_path, repo_root):
