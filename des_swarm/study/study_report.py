@@ -52,9 +52,13 @@ def _runs(out: Path, part: str, n: int) -> pd.DataFrame:
     return runs
 
 
-def _timeseries(out: Path, part: str, n: int) -> pd.DataFrame:
+def _timeseries(out: Path, part: str, n: int) -> dict[str, pd.DataFrame] | None:
+    """Each run's coverage over time, by run id (split once, not filtered per lookup)."""
     path = out / part / f"n{n}" / "timeseries.csv"
-    return pd.read_csv(path, usecols=["run_id", "t", "coverage"]) if path.is_file() else None
+    if not path.is_file():
+        return None
+    frame = pd.read_csv(path, usecols=["run_id", "t", "coverage"])
+    return {rid: g for rid, g in frame.groupby("run_id", sort=False)}
 
 
 def censored(runs: pd.DataFrame, metric: str) -> tuple[np.ndarray, np.ndarray]:
@@ -108,19 +112,21 @@ def level_table(study: Study, out: Path) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def _coverage_at(ts: pd.DataFrame | None, run_ids: pd.Series, t: float) -> np.ndarray:
+def _coverage_at(ts: dict[str, pd.DataFrame] | None, run_ids: pd.Series, t: float) -> np.ndarray:
     """Each run's coverage at time t (held at its last value after the run stopped)."""
     if ts is None:
         return np.array([])
     values = []
     for rid in run_ids:
-        s = ts[ts["run_id"] == rid]
+        s = ts.get(rid)
+        if s is None:
+            continue
         before = s[s["t"] <= t + 1e-9]
         values.append(float(before["coverage"].iloc[-1]) if len(before) else math.nan)
     return np.array([v for v in values if math.isfinite(v)])
 
 
-def _values(runs: pd.DataFrame, metric: str, ts: pd.DataFrame | None) -> pd.DataFrame:
+def _values(runs: pd.DataFrame, metric: str, ts: dict[str, pd.DataFrame] | None) -> pd.DataFrame:
     """Per run: replication, value (times censored at t_max), reached."""
     if metric.startswith("coverage_at_"):
         t_fix = float(metric.removeprefix("coverage_at_"))
@@ -288,7 +294,7 @@ def coverage_curves(study: Study, out: Path, part: str) -> Path | None:
         for level, group in runs.groupby("level", sort=False):
             curves = []
             for rid in group["run_id"]:
-                s = ts[ts["run_id"] == rid]
+                s = ts[rid]
                 idx = np.searchsorted(s["t"].to_numpy(), grid, side="right") - 1
                 cov = s["coverage"].to_numpy()[np.clip(idx, 0, len(s) - 1)]
                 curves.append(cov)
