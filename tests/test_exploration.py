@@ -108,20 +108,13 @@ def test_generated_scenes_obey_their_family(family, seed):
     assert scenes.scene(family, seed) == data  # one scene per seed
 
 
-KNOWN_UNFINISHED = pytest.mark.xfail(
-    strict=True,
-    reason="crowded scene 1: five cells inside a clustered hexagon stay unidentified once the "
-    "hull fill waits for convex evidence, and they hold the team's targets (issue 11, open)",
-)
-
-
 @pytest.mark.parametrize(
     ("family", "seed"),
     [
         ("convex", 0),
         ("convex", 1),
         ("crowded", 0),
-        pytest.param("crowded", 1, marks=KNOWN_UNFINISHED),
+        ("crowded", 1),  # froze at rest while rounding until the stall fix
         ("near_walls", 0),
     ],
 )

@@ -78,6 +78,27 @@ def test_extremity_rounding_and_leaving():
     assert nav.mode == TRACK and not nav.active
 
 
+
+def test_an_agent_held_at_rest_while_rounding_turns_its_temporary_target_round():
+    """A stall while rounding places p_tt by eq. (22) with the reversed sense at once.
+
+    Teammates pulled towards the same corner can hold each other at rest short of
+    their temporary targets; with p_tt renewed only on reach they would stay so for
+    ever (a crowded scene froze all three agents for 260 s that way).
+    """
+    prm = Params(stall_time=5.0)
+    nav = Circumnavigator(prm)
+    target = np.array([40.0, 0.0])
+    nav.step(np.array([0.0, -6.5]), np.array([1.0, 0.0]), target, np.zeros(2), 6.5, 0, 0.0)
+    p = np.array([2.0, -7.5])
+    nav.step(p, np.array([1.0, 0.0]), target, np.zeros(2), 7.8, 0, 0.05)
+    nav.path_blocked = True  # the map shows the obstacle in the way: no eq. (23) leave
+    before = nav.p_tt.copy()
+    events = [nav.step(p, np.zeros(2), target, None, 7.8, None, 0.1 + 0.05 * k) for k in range(120)]
+    assert events.count("reverse") == 1 and nav.mode == ROUND and nav.sense == -1
+    np.testing.assert_allclose(nav.p_tt, round_target(p, np.zeros(2), prm.d_tan, prm.delta, -1))
+    assert np.linalg.norm(nav.p_tt - before) > 1.0
+
 def test_shapes_can_travel_as_compact_messages():
     r = ds.run(ds.load(overrides={"sim.t_max": 200.0, "recognition.share_shapes": True}), seed=2)
     m = ds.messages_frame(r)

@@ -23,7 +23,10 @@ turns the same way round an obstacle it met before: when it leaves an
 obstacle briefly (eq. 23 fires while its target lies inside the obstacle) and
 comes back, it continues its lap instead of reversing, so the lap that
 recognition needs is completed. Off, the sense is the sign of beta at each
-activation, as in the paper. A stalled agent (``stall_time``) reverses.
+activation, as in the paper. A stalled agent (``stall_time``) reverses; while
+rounding, its p_tt is then placed by eq. (22) with the new sense at once, since
+an agent held at rest (e.g. by teammates pulled towards the same corner) would
+otherwise never come within ``reach`` of the old one.
 
 Lap release (``circumnavigation.lap_release``, not in the paper): the agent
 counts how far its bearing from the obstacle has turned while it
@@ -185,6 +188,8 @@ class Circumnavigator:
             self.sense = -self.sense
             self._senses[self.obstacle] = self.sense
             event = "reverse"
+            if self.mode == ROUND:  # eq. (22) with the new sense: p_tt is renewed only on reach
+                self.p_tt = round_target(p, self.p_e, prm.d_tan, prm.delta, self.sense)
         if prm.lap_release and self._lapped(p, point if near else None):
             self.mode = TRACK
             self.p_tt = None
