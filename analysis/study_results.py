@@ -17,6 +17,7 @@ import argparse
 import json
 import math
 import shutil
+import tomllib
 from pathlib import Path
 
 import pandas as pd
@@ -146,6 +147,38 @@ def answer_recalc(comp: pd.DataFrame, metric: str) -> list[str]:
     return lines
 
 
+def answer_tuning(out: Path) -> list[str]:
+    """Q3, second half: the tuned settings against the defaults on held-out seeds."""
+    path = out / "tuning" / "holdout.csv"
+    if not path.is_file():
+        return ["- (the study ran no tuning)"]
+    held = pd.read_csv(path)
+    spec = tomllib.loads((out / "tuning" / "tuning.toml").read_text())
+    unit = " s" if spec["objective"].startswith("time_to") else ""
+    lines = [f"Objective `{spec['objective']}`, {spec['replications']} search seeds per trial:", ""]
+    for _, r in held.iterrows():
+        if r["best"] == "defaults":
+            lines.append(
+                f"- radio `{r['profile']}`: the search found nothing better than the defaults."
+            )
+            continue
+        verdict = (
+            "better than the defaults"
+            if r["holm_significant"] and r["difference"] < 0
+            else "worse than the defaults"
+            if r["holm_significant"]
+            else "no detectable difference from the defaults"
+        )
+        lines.append(
+            f"- radio `{r['profile']}`: best of the search `{r['best']}`; on {int(r['n'])} "
+            f"held-out seeds {r['best_mean']:.1f}{unit} against {r['defaults_mean']:.1f}{unit}, "
+            f"difference {r['difference']:+.1f}{unit}, Holm interval "
+            f"[{r['holm_ci_low']:+.1f}, {r['holm_ci_high']:+.1f}] at level "
+            f"{r['holm_level']:.3f} (Holm p = {r['p_holm']:.3g}): {verdict}."
+        )
+    return lines
+
+
 def answer_claims(out: Path) -> list[str]:
     """The paper's Figs. 6-7, from the claims part's runs."""
     path = out / "claims" / "n3" / "runs.csv"
@@ -219,6 +252,10 @@ def main() -> int:
         "**Q3. Which recalculation criteria matter.**",
         "",
         *(answer_recalc(comp, args.metric) or ["- (not run in this study)"]),
+        "",
+        "*tuning* (the search re-run, best settings on held-out seeds):",
+        "",
+        *answer_tuning(args.dir),
         "",
     ]
     lines += ["**The paper's claims (Figs. 6-7).**", "", *answer_claims(args.dir), ""]

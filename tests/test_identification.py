@@ -78,7 +78,6 @@ def test_extremity_rounding_and_leaving():
     assert nav.mode == TRACK and not nav.active
 
 
-
 def test_an_agent_held_at_rest_while_rounding_turns_its_temporary_target_round():
     """A stall while rounding places p_tt by eq. (22) with the reversed sense at once.
 
@@ -98,6 +97,7 @@ def test_an_agent_held_at_rest_while_rounding_turns_its_temporary_target_round()
     assert events.count("reverse") == 1 and nav.mode == ROUND and nav.sense == -1
     np.testing.assert_allclose(nav.p_tt, round_target(p, np.zeros(2), prm.d_tan, prm.delta, -1))
     assert np.linalg.norm(nav.p_tt - before) > 1.0
+
 
 def test_shapes_can_travel_as_compact_messages():
     r = ds.run(ds.load(overrides={"sim.t_max": 200.0, "recognition.share_shapes": True}), seed=2)

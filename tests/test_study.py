@@ -118,3 +118,47 @@ def test_compare_to_must_name_a_level(tmp_path, repo_root):
     path.write_text(path.read_text().replace('radio = "none"', 'radio = "nothing"'))
     with pytest.raises(ConfigError, match="compare_to: radio = 'nothing' is not a level"):
         study.load(path)
+
+
+def _add_tuning(path, repo_root, quick=""):
+    scenes = (repo_root / "experiments" / "study").as_posix()
+    (path.parent / "tune.toml").write_text(
+        f'scenario = "{scenes}/team_3.toml"\nobjective = "coverage_auc"\n'
+        "budget = 2\nreplications = 2\nholdout_replications = 3\nholdout_seed = 500\n"
+        '[set]\n"sim.t_max" = 4.0\n[[profiles]]\nlabel = "ideal"\n'
+        '[space]\n"recalc.too_close" = [true, false]\n'
+    )
+    text = path.read_text().replace('name = "tiny"\n', 'name = "tiny"\ntuning = "tune.toml"\n')
+    path.write_text(text.replace("[quick]\n", f"[quick]\n{quick}"))
+    return path
+
+
+def test_the_study_runs_its_tuning_and_reports_the_held_out_comparison(tmp_path, repo_root):
+    path = _add_tuning(_write_study(tmp_path, repo_root), repo_root)
+    spec = study.load(path, quick=True)
+    assert spec.tuning is not None and spec.tuning.holdout_replications == 3
+    out = study.run(spec, tmp_path / "out", workers=1, progress=False)
+    held = pd.read_csv(out / "tuning" / "holdout.csv")
+    assert list(held["profile"]) == ["ideal"] and (held["n"] == 3).all()
+    trials = pd.read_csv(out / "tuning" / "trials.csv")
+    assert len(trials) == 1 + 2  # the defaults and the budget's trials
+    assert "## tuning" in (out / "summary.md").read_text()
+    assert "tuning" in (out / "study.toml").read_text()
+    page = tmp_path / "results.md"
+    script = repo_root / "analysis" / "study_results.py"
+    cmd = [sys.executable, script, out, "--out", page, "--metric", "time_to_coverage_50"]
+    subprocess.run(cmd, check=True)
+    assert "radio `ideal`" in page.read_text()
+
+
+def test_quick_can_shrink_or_skip_the_tuning(tmp_path, repo_root):
+    base = _write_study(tmp_path, repo_root)
+    shrunk = study.load(_add_tuning(base, repo_root, "tuning = { budget = 2, replications = 2 }\n"))
+    assert shrunk.tuning.replications == 2 and study.load(base).tuning.replications == 2
+    base.write_text(
+        base.read_text().replace("tuning = { budget = 2, replications = 2 }", "tuning = false")
+    )
+    assert study.load(base, quick=True).tuning is None and study.load(base).tuning is not None
+    base.write_text(base.read_text().replace("tuning = false", "tuning = { seeds = 3 }"))
+    with pytest.raises(ConfigError, match=r"quick\.tuning = \{'seeds': 3\}"):
+        study.load(base, quick=True)

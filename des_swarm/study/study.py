@@ -49,6 +49,13 @@ runs (same seeds, same run ids), so nothing is run twice. ``power.csv``
 records every estimate, the choice, and the minimum detectable effect at the
 chosen replications; every null result in the report states it.
 
+**The tuning (Q3).** ``tuning = "study/tuning.toml"`` names a tuning file
+(:mod:`des_swarm.study.tuning`): after the parts, the study runs that search
+with its held-out seeds and Holm-adjusted comparisons into ``DIR/tuning/``.
+Its run count is fixed by the file (profiles x (1 + budget) x replications,
+plus 2 x holdout_replications per profile), outside ``budget_minutes``;
+``[quick] tuning = {budget = 2, ...}`` shrinks it, ``tuning = false`` skips it.
+
 Output, ``DIR/``: one sweep folder per part and team (``DIR/<part>/n<team>/``,
 resumable like any sweep), ``power.csv``, ``study.toml`` (the resolved
 study) and the tables and figures of :mod:`des_swarm.study.study_report`.
@@ -84,7 +91,9 @@ KEYS = (
     "parts",
     "seed",
     "set",
+    "tuning",
 )
+TUNING_QUICK_KEYS = ("budget", "replications", "holdout_replications")
 POWER_KEYS = (
     "effect",
     "alpha",
@@ -150,6 +159,7 @@ class Study:
     seed: int = 0
     fixed: dict[str, Any] = field(default_factory=dict)
     data: dict[str, Any] = field(default_factory=dict, compare=False)
+    tuning: Any = None  # a validated tuning.Tuning (Q3's search), or None
 
     def scenario(self, n: int) -> Path:
         """The scene of a team of ``n`` agents."""
@@ -207,8 +217,8 @@ def from_dict(
     _check(isinstance(q, dict), f"quick = {q!r}: allowed: a table with teams and power")
     for key in q:
         _check(
-            key in ("teams", "power", "parts", "set"),
-            f"unknown key 'quick.{key}'; allowed: teams, power, parts, set",
+            key in ("teams", "power", "parts", "set", "tuning"),
+            f"unknown key 'quick.{key}'; allowed: teams, power, parts, set, tuning",
         )
     qparts = q.get("parts", [])
     _check(
@@ -289,7 +299,12 @@ def from_dict(
             pname, exp_data, path.parent, tuple(teams), str(p.get("question", "")), tuple(refs)
         )
         parts.append(part)
+    search = _tuning(data, q if quick else {}, root, fixed)
     resolved = dict(data)
+    if search is not None:
+        resolved["tuning"] = search.to_dict()
+    else:
+        resolved.pop("tuning", None)
     resolved["power"] = power
     resolved["parts"] = [
         {**p, "teams": list(part.teams)} for p, part in zip(raw_parts, parts, strict=True)
@@ -307,12 +322,40 @@ def from_dict(
         int(data.get("seed", 0)),
         dict(fixed),
         resolved,
+        search,
     )
     for part in study.parts:  # every run of every part and team is built once: bad input fails now
         for n in part.teams:
             _check(study.scenario(n).is_file(), f"no scene for team {n}: {study.scenario(n)}")
             study.experiment(part, n, pw.pilot).runs()
     return study
+
+
+def _tuning(data: dict[str, Any], q: dict[str, Any], root: Path, fixed: dict[str, Any]) -> Any:
+    """The study's tuning (``tuning = "file.toml"``), with ``[quick] tuning`` applied; or None."""
+    from . import tuning as tunmod
+
+    path = data.get("tuning")
+    if path is None:
+        return None
+    _check(isinstance(path, str), f"tuning = {path!r}: allowed: the path of a tuning file")
+    shrink = q.get("tuning", {})
+    if shrink is False:
+        return None
+    _check(
+        isinstance(shrink, dict) and all(k in TUNING_QUICK_KEYS for k in shrink),
+        f"quick.tuning = {shrink!r}: allowed: false, or a table of {TUNING_QUICK_KEYS}",
+    )
+    try:
+        t = tunmod.load(root / path, overrides=dict(fixed) or None)
+    except ConfigError as exc:
+        raise ConfigError(f"tuning ({path}): {exc}") from None
+    for key, value in shrink.items():
+        _check(
+            isinstance(value, int) and not isinstance(value, bool) and value >= 2,
+            f"quick.tuning.{key} = {value!r}: allowed: an integer >= 2",
+        )
+    return replace(t, **shrink) if shrink else t
 
 
 def load(path: str | Path, quick: bool = False) -> Study:
@@ -351,8 +394,14 @@ def run(
         for n in part.teams:
             exp = study.experiment(part, n, int(chosen[part.name, n]))
             sweep(exp, out / part.name / f"n{n}", progress=progress, report=True, **kw)
+    parts_s = time.perf_counter() - start
+    if study.tuning is not None:
+        from .tuning import tune
+
+        tune(study.tuning, out / "tuning", progress=progress, **kw)
     timing = {
         "wall_s": time.perf_counter() - start,
+        "parts_s": parts_s,
         "workers": workers if scheduler is None else None,
         "quick": bool(study.data.get("quick")),
     }

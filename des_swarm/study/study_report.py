@@ -322,9 +322,17 @@ def _fmt(x: Any, unit: str = "") -> str:
 
 
 def _md_table(frame: pd.DataFrame, columns: list[str]) -> list[str]:
+    """A Markdown table; p-values (``p``, ``p_*``) to 3 significant digits, other numbers to 0.1."""
+
+    def cell(r: pd.Series, c: str) -> str:
+        x = r[c]
+        if (c == "p" or c.startswith("p_")) and isinstance(x, float) and math.isfinite(x):
+            return f"{x:.3g}"
+        return _fmt(x)
+
     lines = ["| " + " | ".join(columns) + " |", "|" + "---|" * len(columns)]
     for _, r in frame.iterrows():
-        lines.append("| " + " | ".join(_fmt(r[c]) for c in columns) + " |")
+        lines.append("| " + " | ".join(cell(r, c) for c in columns) + " |")
     return lines
 
 
@@ -388,6 +396,29 @@ def write(study: Study, out: str | Path) -> list[Path]:
                 ],
             )
             lines.append("")
+    held = out / "tuning" / "holdout.csv"
+    if held.is_file():
+        lines += ["## tuning", ""]
+        lines += [
+            "Q3: the best recalculation settings of each search against the paper's defaults "
+            "on held-out seeds (paired; Holm over the profiles; `tuning/summary.md`):",
+            "",
+        ]
+        lines += _md_table(
+            pd.read_csv(held),
+            [
+                "profile",
+                "best",
+                "n",
+                "defaults_mean",
+                "best_mean",
+                "difference",
+                "holm_ci_low",
+                "holm_ci_high",
+                "p_holm",
+            ],
+        )
+        lines.append("")
     atomic_write(out / "summary.md", lambda f: f.write("\n".join(lines) + "\n"))
     written.append(out / "summary.md")
     return written
