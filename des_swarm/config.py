@@ -421,6 +421,12 @@ class RecognitionConfig(_Section):
     arc_max_gap: float = _f(
         1.5, "arc_fit: longest stretch (m) of the covered arc without a point", *_pos
     )
+    jump_test: bool = _f(
+        True,
+        "an obstacle whose closest point moves farther than the agent between two samples "
+        "is not convex (the closest point of a convex set is non-expansive): no convex "
+        "fill for it; false: the paper",
+    )
     share_boundary: bool = _f(
         True,
         "broadcast sensed boundary points ('boundary' messages) so agents pool one "
@@ -1155,14 +1161,16 @@ EXTENSIONS_OFF: dict[str, Any] = {
     "recognition.hull_fill": False,
     "recognition.arc_fit": False,
     "recognition.share_boundary": False,
+    "recognition.jump_test": False,
     "recalc.progress_timeout": 0,
     "recalc.stuck_window": 0,
     "circumnavigation.lap_release": False,
     "circumnavigation.leave_clear": False,
 }
 """Overrides that switch off every mechanism added so that exploration always finishes
-(pooled boundaries, hull fill, arc fit, set-aside targets, stuck detector, lap release,
-clear leave; docs/design.md), leaving the paper's scheme with its documented deviations."""
+(pooled boundaries, hull fill, arc fit, the jump test, set-aside targets, stuck detector,
+lap release, clear leave; docs/design.md), leaving the paper's scheme with its documented
+deviations."""
 
 
 def read_toml(path: str | Path, what: str) -> dict[str, Any]:

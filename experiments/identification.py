@@ -3,7 +3,8 @@
 Usage: python experiments/identification.py [SCENARIO.toml ...] [--seeds 5] [--t-max 200]
        [--set KEY=VALUE ...] [--workers 2]
        python experiments/identification.py --families paper,convex,crowded,near_walls
-       [--seeds 10] [--t-max 400] [--set KEY=VALUE ...] [--workers 2] [--csv rows.csv]
+       [--seeds 10] [--first-seed 0] [--t-max 400] [--set KEY=VALUE ...] [--workers 2]
+       [--csv rows.csv]
 
 With ``--families`` (names from ``experiments/scenes.py``), every seed draws a
 fresh scene of that family and runs it once with the same seed; the table has
@@ -116,7 +117,10 @@ def main() -> None:
     """Run the grid and print the tables."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("scenarios", nargs="*")
-    ap.add_argument("--seeds", type=int, default=5)
+    ap.add_argument("--seeds", type=int, default=5, help="how many seeds (scenes)")
+    ap.add_argument(
+        "--first-seed", type=int, default=0, help="the first seed: fresh scenes from seed N on"
+    )
     ap.add_argument("--t-max", type=float, default=200.0)
     ap.add_argument("--set", dest="overrides", action="append", default=[])
     ap.add_argument("--workers", type=int, default=2)
@@ -132,7 +136,8 @@ def main() -> None:
     if args.families:
         fams = args.families.split(",")
         overrides = {"sim.t_max": args.t_max, **parse_overrides(args.overrides)}
-        jobs = [(f, seed, overrides, args.start_offset) for f in fams for seed in range(args.seeds)]
+        seeds = range(args.first_seed, args.first_seed + args.seeds)
+        jobs = [(f, seed, overrides, args.start_offset) for f in fams for seed in seeds]
         with ProcessPoolExecutor(args.workers) as pool:
             df = pd.DataFrame(list(pool.map(family_run, jobs)))
         if args.csv:
@@ -149,7 +154,8 @@ def main() -> None:
         str(p) for p in (HERE / "scenarios").glob("*.toml")
     )
     overrides = {"sim.t_max": args.t_max, **parse_overrides(args.overrides)}
-    jobs = [(p, seed, overrides) for p in paths for seed in range(args.seeds)]
+    seeds = range(args.first_seed, args.first_seed + args.seeds)
+    jobs = [(p, seed, overrides) for p in paths for seed in seeds]
     with ProcessPoolExecutor(args.workers) as pool:
         df = pd.DataFrame([row for rows in pool.map(one, jobs) for row in rows])
     if args.csv:

@@ -9,15 +9,29 @@ sensed circular arc and refuses any polygon's points, even its vertices alone.
 from __future__ import annotations
 
 import math
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from des_swarm.comm.messages import decode_boundary, encode_boundary
+from des_swarm.clock import ticks
+from des_swarm.comm.messages import BOUNDARY, Message, decode_boundary, encode_boundary
+from des_swarm.config import ObstacleSpec, WorldConfig
 from des_swarm.model.circumnavigation import TRACK, Circumnavigator, Params
-from des_swarm.model.recognition import BoundaryStore, arc_circle, hull_cells
+from des_swarm.model.recognition import (
+    BoundaryStore,
+    _convex_hull,
+    arc_circle,
+    hull_cells,
+    jump_shows_concave,
+)
+from des_swarm.model.world import World
+
+sys.path.insert(0, str(Path(__file__).parent))
+from test_agent import lone_agent  # noqa: E402
 
 XC = np.arange(-50, 50) + 0.5
 YC = np.arange(-50, 50) + 0.5
@@ -125,10 +139,17 @@ def test_boundary_messages_round_trip_and_split_to_fit():
     pts = np.random.default_rng(1).uniform(-100, 100, size=(50, 2))
     whole = encode_boundary(7, pts, math.inf)
     assert len(whole) == 1 and len(whole[0]) == 4 + 8 * 50
-    k, back = decode_boundary(whole[0])
-    assert k == 7 and np.abs(back - pts).max() < 1e-4
+    k, back, flag = decode_boundary(whole[0])
+    assert k == 7 and np.abs(back - pts).max() < 1e-4 and not flag
     parts = encode_boundary(7, pts, 4 + 8 * 16)
     assert [len(decode_boundary(p)[1]) for p in parts] == [16, 16, 16, 2]
+    flagged = encode_boundary(7, pts, 4 + 8 * 16, not_convex=True)
+    assert [decode_boundary(p)[2] for p in flagged] == [True] * 4
+    assert [len(p) for p in flagged] == [len(p) for p in parts]  # the flag costs no byte
+    assert encode_boundary(7, np.zeros((0, 2)), math.inf) == []
+    (news,) = encode_boundary(7, np.zeros((0, 2)), math.inf, not_convex=True)
+    k, back, flag = decode_boundary(news)
+    assert (k, len(back), flag) == (7, 0, True) and len(news) == 4
 
 
 def test_each_full_lap_round_one_obstacle_is_reported_once():
@@ -161,3 +182,73 @@ def test_a_blocked_line_to_the_target_keeps_the_agent_rounding():
 
     assert rounding(False) == "leave"  # eq. (23)
     assert rounding(True) is None  # the map shows the obstacle in the way: keep rounding
+
+
+def _area(v: np.ndarray) -> float:
+    x, y = v[:, 0], v[:, 1]
+    return 0.5 * abs(float(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1))))
+
+
+def _one_obstacle_world(obstacle) -> World:
+    return World(
+        WorldConfig(
+            x_range=(-30.0, 30.0), y_range=(-30.0, 30.0), obstacles=(obstacle,), walls=False
+        )
+    )
+
+
+def _outside_samples(world: World, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    c = world.contacts(p)
+    out = c.distance[:, 0] > 0.5  # positions outside the obstacle (as agents are)
+    return p[out], c.point[out, 0]
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    st.lists(
+        st.tuples(st.floats(-10, 10), st.floats(-10, 10)), min_size=3, max_size=12, unique=True
+    ),
+    st.integers(0, 2**31 - 1),
+)
+def test_the_jump_test_never_flags_a_convex_obstacle(raw, seed):
+    """The closest point of a convex set is non-expansive: no pair of samples ever jumps."""
+    hull = _convex_hull(np.array(raw))
+    if len(hull) < 3 or _area(hull) < 1.0:
+        return  # degenerate: the world refuses it
+    world = _one_obstacle_world(ObstacleSpec("polygon", vertices=tuple(map(tuple, hull))))
+    rng = np.random.default_rng(seed)
+    p, q = _outside_samples(world, rng.uniform(-25, 25, size=(200, 2)))
+    path = np.cumsum(rng.normal(0, 0.3, size=(200, 2)), axis=0) + [0.0, 20.0]
+    p2, q2 = _outside_samples(world, path)  # a walk, sampled as an agent senses
+    for a, b in ((p, q), (p2, q2)):
+        for i in range(1, len(a)):
+            assert not jump_shows_concave(a[i - 1], b[i - 1], a[i], b[i])
+
+
+def test_the_jump_test_flags_a_notch_seen_only_from_outside():
+    """An agent walking past a U's 3 m notch, never inside it: its closest point jumps."""
+    u = ((-10.0, -10.0), (10.0, -10.0), (10.0, 10.0), (1.5, 10.0), (1.5, 0.0), (-1.5, 0.0))
+    u += ((-1.5, 10.0), (-10.0, 10.0))
+    world = _one_obstacle_world(ObstacleSpec("polygon", vertices=u))
+    walk = np.column_stack([np.linspace(-12, 12, 481), np.full(481, 15.0)])  # 0.05 m steps
+    p, q = _outside_samples(world, walk)
+    jumps = [i for i in range(1, len(p)) if jump_shows_concave(p[i - 1], q[i - 1], p[i], q[i])]
+    assert len(jumps) == 1 and abs(p[jumps[0]][0]) < 0.1  # at the notch's axis
+
+
+def test_a_not_convex_flag_on_received_points_blocks_the_hull_fill_and_is_passed_on():
+    square = np.array(
+        [[20 + t, 20] for t in np.arange(0, 20, 0.2)]
+        + [[40, 20 + t] for t in np.arange(0, 20, 0.2)]
+        + [[40 - t, 40] for t in np.arange(0, 20, 0.2)]
+        + [[20, 40 - t] for t in np.arange(0, 20, 0.2)]
+    )
+    agent, env, _, channel = lone_agent()
+    env.run(until=ticks(0.05))
+    for payload in encode_boundary(0, square, float("inf"), not_convex=True):
+        channel.inboxes[0].put(Message(BOUNDARY, 1, 0, payload, len(payload), env.now))
+    env.run(until=env.now + ticks(2.0))
+    assert not agent.filled.any()  # the same points unflagged fill the square's hull
+    sent = [decode_boundary(p) for _, kind, p, _ in channel.radios[0].sent if kind == BOUNDARY]
+    assert sent and all(flag for _, _, flag in sent)
+    assert any(e.kind == "not_convex" for e in agent.events)

@@ -46,7 +46,9 @@ BOUNDARY = "boundary"
 _BEACON = struct.Struct("<dffff")  # time (s), p_x, p_y, target_x, target_y
 _MAP_HEADER = struct.Struct("<HHHH")  # first row, number of rows, first column, number of columns
 _SHAPE_HEADER = struct.Struct("<HB")  # obstacle id, number of vertices (0: a circle)
-_BOUNDARY_HEADER = struct.Struct("<HH")  # obstacle id, number of points
+_BOUNDARY_HEADER = struct.Struct("<HH")  # obstacle id, number of points | not-convex bit
+_NOT_CONVEX = 0x8000
+_MAX_BOUNDARY_POINTS = 0x7FFF
 
 
 @dataclass(frozen=True, slots=True)
@@ -185,25 +187,32 @@ def decode_shape(payload: bytes) -> tuple[int, Circle | Polygon]:
     return k, Polygon(tuple(zip(flat[::2], flat[1::2], strict=True)))
 
 
-def encode_boundary(obstacle: int, points: np.ndarray, max_payload: float) -> list[bytes]:
+def encode_boundary(
+    obstacle: int, points: np.ndarray, max_payload: float, not_convex: bool = False
+) -> list[bytes]:
     """Boundary payloads: the points of one obstacle as float32 pairs, split to fit.
 
     Each payload is a complete message (any subset can be applied), at most
-    ``max_payload`` bytes and at most 65535 points.
+    ``max_payload`` bytes and at most 32767 points. ``not_convex`` (the
+    sender knows the obstacle is not convex, ``recognition.jump_test``) is
+    the top bit of the point count, in every payload; with it, a payload may
+    hold no point.
     """
     pts = np.asarray(points, dtype="<f4").reshape(-1, 2)
     room = (max_payload - _BOUNDARY_HEADER.size) // 8
-    per = int(min(65535, room if room != float("inf") else 65535))
+    per = int(min(_MAX_BOUNDARY_POINTS, room if room != float("inf") else _MAX_BOUNDARY_POINTS))
     if per < 1:
         raise ValueError(f"max_payload = {max_payload} holds no boundary point")
-    return [
-        _BOUNDARY_HEADER.pack(obstacle, len(chunk)) + chunk.tobytes()
-        for chunk in (pts[i : i + per] for i in range(0, len(pts), per))
-    ]
+    flag = _NOT_CONVEX if not_convex else 0
+    chunks = [pts[i : i + per] for i in range(0, len(pts), per)]
+    if not chunks and not_convex:
+        chunks = [pts]
+    return [_BOUNDARY_HEADER.pack(obstacle, len(c) | flag) + c.tobytes() for c in chunks]
 
 
-def decode_boundary(payload: bytes) -> tuple[int, np.ndarray]:
-    """Inverse of :func:`encode_boundary` for one payload: (obstacle id, points (n, 2))."""
-    k, n = _BOUNDARY_HEADER.unpack_from(payload)
+def decode_boundary(payload: bytes) -> tuple[int, np.ndarray, bool]:
+    """Inverse of :func:`encode_boundary` for one payload: (obstacle id, points, not_convex)."""
+    k, count = _BOUNDARY_HEADER.unpack_from(payload)
+    n = count & _MAX_BOUNDARY_POINTS
     body = np.frombuffer(payload, dtype="<f4", count=2 * n, offset=_BOUNDARY_HEADER.size)
-    return k, body.reshape(n, 2).astype(float)
+    return k, body.reshape(n, 2).astype(float), bool(count & _NOT_CONVEX)

@@ -773,6 +773,29 @@ def convex_evidence(
     return True
 
 
+JUMP_TOL = 1e-3
+"""m: slack of :func:`jump_shows_concave` for float rounding (closest points are exact)."""
+
+
+def jump_shows_concave(
+    p0: np.ndarray, q0: np.ndarray, p1: np.ndarray, q1: np.ndarray, tol: float = JUMP_TOL
+) -> bool:
+    """Whether two samples (agent p, closest obstacle point q) prove the obstacle not convex.
+
+    The closest point of a closed convex set is a non-expansive function of
+    the point it is taken from, ``|q1 - q0| <= |p1 - p0|`` for any two
+    positions (the projection theorem; [OS]'s beta-agent sits at that closest
+    point). A closest point that moved farther than
+    the agent did jumped from one part of the boundary to another, across a
+    bay, a notch or a concave corner: the obstacle is not convex. Not in the
+    paper; exact and oracle-free, since the closest point is what the agent
+    senses. Samples need not be consecutive.
+    """
+    dq = math.hypot(q1[0] - q0[0], q1[1] - q0[1])
+    dp = math.hypot(p1[0] - p0[0], p1[1] - p0[1])
+    return dq > dp + tol
+
+
 def _faced(mid: np.ndarray, blockers: np.ndarray | None, dist: float, bounds) -> bool:
     """Whether another obstacle's sensed boundary or the area's edge lies within ``dist``."""
     if blockers is not None and len(blockers):

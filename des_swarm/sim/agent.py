@@ -73,6 +73,7 @@ from ..model.recognition import (
     circle_cells,
     convex_evidence,
     hull_cells,
+    jump_shows_concave,
     polygon_cells,
     polygon_vertex_cells,
 )
@@ -197,6 +198,8 @@ class Agent:
         self._evaluated: dict[int, int] = {}
         self._hull_logged: set[int] = set()
         self._concave: set[int] = set()  # obstacles shown not convex: no hull fill
+        self._contact: dict[int, tuple[np.ndarray, np.ndarray]] = {}  # last (p, q) per obstacle
+        self._concave_news: set[int] = set()  # shown not convex here, not yet broadcast
         # Targets set aside (unreachable, stuck, lapped): (point, until when in s).
         self.aside: list[tuple[np.ndarray, float]] = []
         self._best_d = math.inf  # closest the agent has come to its target (m) ...
@@ -276,6 +279,8 @@ class Agent:
             points, _, _, ids = sensors.obstacles(self.i, r_s, walls=False)
             self.sense(self.p.copy(), r_s, points)
             if self.cfg.recognition.enabled:
+                if self.cfg.recognition.jump_test:
+                    self.jump_test(points, ids)
                 self.recognise(points, ids)
             if self._pooled:
                 for k in np.unique(ids).tolist():
@@ -346,6 +351,25 @@ class Agent:
             if rec.kind == "irregular" and k not in self._irregular:
                 self._irregular.add(k)
                 self._event("irregular", k, "not recognised (Remark 2)")
+
+    def jump_test(self, points: np.ndarray, ids: np.ndarray) -> None:
+        """Mark not convex every obstacle whose closest point outran the agent (not in the paper).
+
+        :func:`des_swarm.model.recognition.jump_shows_concave` on this sample and
+        the agent's last sample of the same obstacle (``recognition.jump_test``).
+        The obstacle then gets no convex fill here, and the news rides on the
+        agent's boundary messages (:meth:`boundary_exchange`).
+        """
+        p = self.p.copy()
+        for k, q in zip(ids.tolist(), points, strict=True):
+            last = self._contact.get(k)
+            self._contact[k] = (p, q.copy())
+            if last is None or k in self._concave:
+                continue
+            if jump_shows_concave(last[0], last[1], p, q):
+                self._concave.add(k)
+                self._concave_news.add(k)
+                self._event("not_convex", k, "closest point jumped")
 
     def _fill(self, k: int, shared: bool = False) -> int:
         """Mark the inside of recognised obstacle ``k`` occupied; returns the cells newly marked."""
@@ -654,8 +678,13 @@ class Agent:
         period = ticks(self.cfg.recognition.boundary_period)
         yield until_next(self.env, period, SEND)
         while True:
-            for k, pts in sorted(self.boundary.take_fresh().items()):
-                for payload in encode_boundary(k, pts, self.radio.max_payload):
+            fresh = self.boundary.take_fresh()
+            for k in self._concave_news - set(fresh):  # news with no point to carry it
+                fresh[k] = np.zeros((0, 2))
+            self._concave_news.clear()
+            for k, pts in sorted(fresh.items()):
+                flag = k in self._concave
+                for payload in encode_boundary(k, pts, self.radio.max_payload, flag):
                     self.radio.send(BOUNDARY, payload)
             yield until_next(self.env, period, SEND)
 
@@ -717,8 +746,13 @@ class Agent:
                     self._fill(k, shared=True)
                     self._event("shape_received", k, f"from agent {msg.sender}")
             elif msg.kind == BOUNDARY:
-                k, pts = decode_boundary(msg.payload)
+                k, pts, not_convex = decode_boundary(msg.payload)
                 self.boundary.add(k, pts, relay=self.cfg.comm.relay)
+                if not_convex and k not in self._concave:
+                    self._concave.add(k)
+                    if self.cfg.comm.relay:  # passed on like the points
+                        self._concave_news.add(k)
+                    self._event("not_convex", k, f"from agent {msg.sender}")
             elif msg.kind == MAP:
                 rows, cols, region = decode_map(msg.payload)
                 self.map.merge(region, rows, cols)
