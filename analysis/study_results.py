@@ -179,6 +179,29 @@ def answer_tuning(out: Path) -> list[str]:
     return lines
 
 
+def common_random_numbers(plan: pd.DataFrame, comp: pd.DataFrame) -> list[str]:
+    """Whether shared seeds reduced variance: the pilot's sd ratio and the designs used."""
+    ratio = (plan["sd_paired"] / plan["sd_unpaired"]).replace([math.inf, -math.inf], math.nan)
+    ratio = ratio.dropna()
+    used = comp["design"].value_counts()
+    paired, total = int(used.get("paired", 0)), int(used.sum())
+    if ratio.empty or total == 0:
+        return ["- (no comparison to judge by)"]
+    gain = 1 - (ratio.median() / math.sqrt(2)) ** 2  # share of the variance saved by pairing
+    verdict = (
+        "Shared seeds reduce no variance here"
+        if gain < 0.2
+        else f"Shared seeds cut the variance of a difference by about {100 * gain:.0f} %"
+    )
+    return [
+        f"- {verdict} (median ratio sd of paired differences / pooled sd of the arms "
+        f"{ratio.median():.2f} over {len(ratio)} pilot comparisons; independent runs give "
+        f"sqrt(2) = 1.41, and pairing pays only below that).",
+        f"- Each comparison reports the narrower of the paired and Welch intervals: paired "
+        f"in {paired} of {total} comparisons, Welch in the other {total - paired}.",
+    ]
+
+
 def answer_claims(out: Path) -> list[str]:
     """The paper's Figs. 6-7, from the claims part's runs."""
     path = out / "claims" / "n3" / "runs.csv"
@@ -238,6 +261,7 @@ def main() -> int:
             f"| {r['part']} | {r['team']} | {r['replications']} | {r['wall_per_run']:.1f} | "
             f"{need:.0f} |"
         )
+    lines += ["", "**Common random numbers.**", "", *common_random_numbers(plan, comp)]
     lines += ["", "## Answers", "", "**Q1. Range, bit rate, latency and loss.**", ""]
     for part in ("profiles", "range_loss", "bitrate_latency"):
         found = answer_radio(comp, part, args.metric) or ["- (not run in this study)"]
