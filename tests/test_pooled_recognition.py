@@ -27,6 +27,7 @@ from des_swarm.model.recognition import (
     arc_circle,
     hull_cells,
     jump_shows_concave,
+    shows_concave,
 )
 from des_swarm.model.world import World
 
@@ -252,3 +253,17 @@ def test_a_not_convex_flag_on_received_points_blocks_the_hull_fill_and_is_passed
     sent = [decode_boundary(p) for _, kind, p, _ in channel.radios[0].sent if kind == BOUNDARY]
     assert sent and all(flag for _, _, flag in sent)
     assert any(e.kind == "not_convex" for e in agent.events)
+
+
+def test_points_of_one_straight_side_show_no_concavity():
+    """One side traced is no evidence: it once marked a 20 x 30 m rectangle not convex for good."""
+    side = np.column_stack([np.full(10, 10.0), np.linspace(-70.5, -68.1, 10)])
+    assert not shows_concave(side, 0.05)
+    notch = np.array([[0, 0], [10, 0], [10, 10], [6, 10], [5, 5], [4, 10], [0, 10]], float)
+    assert shows_concave(notch, 0.05) and not shows_concave(notch[[0, 1, 2, 6]], 0.05)
+    agent, env, _, channel = lone_agent()
+    env.run(until=ticks(0.05))
+    for payload in encode_boundary(0, side, float("inf")):
+        channel.inboxes[0].put(Message(BOUNDARY, 1, 0, payload, len(payload), env.now))
+    env.run(until=env.now + ticks(2.0))
+    assert not any(e.kind == "not_convex" for e in agent.events)

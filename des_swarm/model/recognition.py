@@ -725,6 +725,36 @@ class BoundaryStore:
         return sorted(k for k, v in self._points.items() if v)
 
 
+def _hull_sides(points: np.ndarray):
+    """The convex hull's vertices, sides, their lengths, and each point relative to them.
+
+    Returns ``(hull, e, length, rel, inside)``: ``inside[i, j]`` is the signed
+    distance of point i inside side j's line (CCW hull: inside is left); or
+    None when the hull has no inside (fewer than 3 vertices).
+    """
+    hull = _convex_hull(points)
+    if len(hull) < 3:
+        return None
+    e = np.roll(hull, -1, axis=0) - hull
+    length = np.hypot(e[:, 0], e[:, 1])
+    keep = length > 0
+    hull, e, length = hull[keep], e[keep], length[keep]
+    rel = points[:, None, :] - hull[None, :, :]
+    inside = (e[None, :, 0] * rel[..., 1] - e[None, :, 1] * rel[..., 0]) / length[None, :]
+    return hull, e, length, rel, inside
+
+
+def shows_concave(points: np.ndarray, concave_tol: float) -> bool:
+    """Whether a point lies more than ``concave_tol`` inside the convex hull of the points.
+
+    Such a point is on a concave part of the boundary: the obstacle is not
+    convex (not in the paper; ``docs/design.md``). Points on a line (one
+    straight side traced) have no inside and show nothing.
+    """
+    sides = _hull_sides(points)
+    return sides is not None and float(sides[4].min(axis=1).max()) > concave_tol
+
+
 def convex_evidence(
     points: np.ndarray,
     concave_tol: float,
@@ -746,17 +776,10 @@ def convex_evidence(
     the area's edge ``bounds`` ((2, 2): lower-left, upper-right), as in a
     cluster whose gaps no agent can enter.
     """
-    hull = _convex_hull(points)
-    if len(hull) < 3:
+    sides = _hull_sides(points)
+    if sides is None:
         return False
-    nxt = np.roll(hull, -1, axis=0)
-    e = nxt - hull
-    length = np.hypot(e[:, 0], e[:, 1])
-    keep = length > 0
-    hull, e, length = hull[keep], e[keep], length[keep]
-    # Signed distance of every point inside each side's line (CCW hull: inside is left).
-    rel = points[:, None, :] - hull[None, :, :]
-    inside = (e[None, :, 0] * rel[..., 1] - e[None, :, 1] * rel[..., 0]) / length[None, :]
+    hull, e, length, rel, inside = sides
     if float(inside.min(axis=1).max()) > concave_tol:
         return False
     if not np.isfinite(max_gap):

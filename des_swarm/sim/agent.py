@@ -76,6 +76,7 @@ from ..model.recognition import (
     jump_shows_concave,
     polygon_cells,
     polygon_vertex_cells,
+    shows_concave,
 )
 from ..model.world import WALL
 
@@ -443,10 +444,7 @@ class Agent:
             return True
         if not self._pooled or self.boundary is None:
             return False
-        pts = self.boundary.points(k)
-        if len(pts) >= 3 and not convex_evidence(
-            pts, self.cfg.recognition.hull_concave_tol, math.inf
-        ):
+        if shows_concave(self.boundary.points(k), self.cfg.recognition.hull_concave_tol):
             self._concave.add(k)
             self._event("not_convex", k, "boundary point inside the hull")
             return True
