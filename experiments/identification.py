@@ -6,12 +6,15 @@ Usage: python experiments/identification.py [SCENARIO.toml ...] [--seeds 5] [--t
        [--seeds 10] [--first-seed 0] [--t-max 400] [--set KEY=VALUE ...] [--workers 2]
        [--csv rows.csv]
 
-With ``--families`` (names from ``experiments/scenes.py``), every seed draws a
-fresh scene of that family and runs it once with the same seed; the table has
-one row per family: completion (100 % identification within t_max), median and
-max time to 100 % over the completed runs, false cells (filled cells whose
-centre is free, summed), and recall (share of obstacle cells marked occupied:
-mean and minimum). The failed runs are listed with what was left unknown.
+With ``--families`` (names from ``experiments/scenes.py``, or the non-convex
+``L, U, T, plus, star, blob, mixed`` of ``experiments/nonconvex_scenes.py``),
+every seed draws a fresh scene of that family and runs it once with the same
+seed; the table has one row per family: completion (100 % identification of
+the reachable cells within t_max: every cell but the free ones no agent can
+sense), median and max time to it over the completed runs, false cells (filled
+cells whose centre is free, summed), recall (share of obstacle cells marked
+occupied: mean and minimum; and the smallest of any one obstacle), and the
+unreachable free cells. The failed runs are listed with what was left unknown.
 
 Default scenarios: experiments/paper.toml and experiments/scenarios/*.toml. Prints one
 row per scenario and obstacle: kind, how many seeds recognised it, median time of the
@@ -31,21 +34,41 @@ import pandas as pd
 
 import des_swarm as ds
 from des_swarm.config import from_dict, parse_overrides
+from des_swarm.model.reachability import unreachable_free_in
+from des_swarm.model.world import World
 
 HERE = Path(__file__).parent
 sys.path.insert(0, str(HERE))
+import nonconvex_scenes  # noqa: E402
 import scenes  # noqa: E402
 
 
+def scene_data(family: str, seed: int) -> dict:
+    """Scenario data of a family of ``experiments/scenes.py`` or ``nonconvex_scenes.py``."""
+    if family in nonconvex_scenes.FAMILIES:
+        return nonconvex_scenes.scenario(family, seed)
+    return scenes.scene(family, seed)
+
+
 def family_run(job: tuple[str, int, dict]) -> dict:
-    """Run a fresh scene of one family with one seed; one row."""
+    """Run a fresh scene of one family with one seed; one row.
+
+    Completion counts the reachable cells: every cell but the free ones no
+    agent can sense (``des_swarm.model.reachability``; none in the convex
+    families, whose generators reject such scenes).
+    """
     family, seed, overrides, offset = job
-    cfg = from_dict(scenes.scene(family, seed)).replace(overrides)
+    cfg = from_dict(scene_data(family, seed)).replace(overrides)
     r = ds.run(cfg, seed=seed + offset)
     s = r.summary
     team, truth = r.maps["team"], r.maps["truth"]
     inside = truth == -1
     unknown = team == 0
+    world = World(r.config.world)
+    unreach = unreachable_free_in(world, cfg.control.d_o, cfg.sensing.r_s, r.track_p[0])
+    reachable_share = 1.0 - unreach.sum() / unreach.size
+    ts = pd.DataFrame(r.timeseries)
+    hit = ts.loc[ts["coverage"] >= reachable_share - 1e-9, "t"]
     which = r.config.world.obstacles
     left = sorted(
         {
@@ -58,8 +81,13 @@ def family_run(job: tuple[str, int, dict]) -> dict:
         "family": family,
         "seed": seed,
         "run_seed": seed + offset,
-        "completed": s["completed"],
-        "time_to_100": s["time_to_coverage_100"],
+        "completed": bool(not (unknown & ~unreach).any()),
+        "completed_all": s["completed"],
+        "time_to_100": float(hit.iloc[0]) if len(hit) and not (unknown & ~unreach).any() else None,
+        "unreachable_free": int(unreach.sum()),
+        "recall_obstacle_min": min(
+            (s[f"obstacle_{k}_recall"] for k in range(len(which))), default=1.0
+        ),
         "coverage": s["coverage"],
         "false_cells": s["fill_false_cells"],
         "recall": float((team[inside] == -1).mean()) if inside.any() else 1.0,
@@ -81,6 +109,8 @@ def families_table(df: pd.DataFrame) -> pd.DataFrame:
             "false_cells": g["false_cells"].sum(),
             "recall_mean": g["recall"].mean(),
             "recall_min": g["recall"].min(),
+            "obstacle_recall_min": g["recall_obstacle_min"].min(),
+            "unreachable_free_mean": g["unreachable_free"].mean(),
             "wall_s_mean": g["wall_time"].mean(),
         }
     )
