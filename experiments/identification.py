@@ -34,8 +34,6 @@ import pandas as pd
 
 import des_swarm as ds
 from des_swarm.config import from_dict, parse_overrides
-from des_swarm.model.reachability import unreachable_free_in
-from des_swarm.model.world import World
 
 HERE = Path(__file__).parent
 sys.path.insert(0, str(HERE))
@@ -64,11 +62,10 @@ def family_run(job: tuple[str, int, dict]) -> dict:
     team, truth = r.maps["team"], r.maps["truth"]
     inside = truth == -1
     unknown = team == 0
-    world = World(r.config.world)
-    unreach = unreachable_free_in(world, cfg.control.d_o, cfg.sensing.r_s, r.track_p[0])
-    reachable_share = 1.0 - unreach.sum() / unreach.size
+    unreachable = s["unreachable_free_cells"]
+    done = s["reachable_coverage"] >= 1.0
     ts = pd.DataFrame(r.timeseries)
-    hit = ts.loc[ts["coverage"] >= reachable_share - 1e-9, "t"]
+    hit = ts.loc[ts["coverage"] >= 1.0 - unreachable / team.size - 1e-9, "t"]
     which = r.config.world.obstacles
     left = sorted(
         {
@@ -81,10 +78,10 @@ def family_run(job: tuple[str, int, dict]) -> dict:
         "family": family,
         "seed": seed,
         "run_seed": seed + offset,
-        "completed": bool(not (unknown & ~unreach).any()),
+        "completed": done,
         "completed_all": s["completed"],
-        "time_to_100": float(hit.iloc[0]) if len(hit) and not (unknown & ~unreach).any() else None,
-        "unreachable_free": int(unreach.sum()),
+        "time_to_100": float(hit.iloc[0]) if done and len(hit) else None,
+        "unreachable_free": unreachable,
         "recall_obstacle_min": min(
             (s[f"obstacle_{k}_recall"] for k in range(len(which))), default=1.0
         ),

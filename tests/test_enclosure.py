@@ -16,7 +16,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy import ndimage
 
-from des_swarm.config import ObstacleSpec, WorldConfig
+import des_swarm as ds
+from des_swarm.config import ObstacleSpec, WorldConfig, from_dict
 from des_swarm.model.enclosure import enclosure_fill, enclosure_labels, trace_cells
 from des_swarm.model.infomap import IDENTIFIED, OCCUPIED, UNIDENTIFIED
 from des_swarm.model.reachability import reachable_cells, unreachable_free, unreachable_free_in
@@ -243,3 +244,22 @@ def test_a_room_behind_a_narrow_door_is_unreachable_from_outside():
     assert from_outside[room].all()
     assert not from_inside[room].any() and from_inside[np.abs(xx) > 30].all()
     assert not unreachable_free_in(w, 6.0, 10.0)[room].any()  # no starts: every region counts
+
+
+def test_a_run_reports_the_unreachable_free_cells_apart():
+    """The summary counts the notch's free cells no agent can sense, and coverage without them."""
+    data = {
+        "world": {
+            "x_range": [-50.0, 50.0],
+            "y_range": [-50.0, 50.0],
+            "obstacles": [{"kind": "polygon", "vertices": [list(v) for v in U]}],
+        },
+        "sim": {"t_max": 1.0},
+    }
+    cfg = from_dict(data)
+    s = ds.run(cfg, seed=0).summary
+    expected = unreachable_free_in(World(cfg.world), 6.0, 10.0, None)
+    assert s["unreachable_free_cells"] == int(expected.sum()) > 0
+    assert 0 < s["reachable_coverage"] < 1 and s["reachable_coverage"] > s["coverage"] * 0.99
+    open_area = from_dict({"world": {"obstacles": []}, "sim": {"t_max": 1.0}})
+    assert ds.run(open_area, seed=0).summary["unreachable_free_cells"] == 0

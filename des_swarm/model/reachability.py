@@ -21,6 +21,9 @@ from scipy import ndimage
 from .enclosure import FOUR
 from .world import World
 
+CHUNK = 4096
+"""Cell centres per call of ``World.clearance`` (its arrays grow with centres x edges)."""
+
 
 def reachable_cells(
     truth: np.ndarray,
@@ -106,7 +109,9 @@ def unreachable_free_in(
         starts: Agents' start positions (k, 2) in m, or ``None`` (every region counts).
     """
     g = world.grid
-    clearance = world.clearance(g.centres()).reshape(g.shape)
+    centres = g.centres()
+    chunks = np.array_split(centres, max(1, len(centres) // CHUNK))  # bounded memory
+    clearance = np.concatenate([world.clearance(c) for c in chunks]).reshape(g.shape)
     cells = None
     if starts is not None:
         rows, cols = g.cell_of(np.asarray(starts, dtype=float))

@@ -28,6 +28,7 @@ from ..comm.radio import Channel, MessageRecord
 from ..config import Config, as_seed
 from ..model import kernels
 from ..model.control import Gains, control_input
+from ..model.reachability import unreachable_free_in
 from ..model.sensing import Sensors
 from ..model.world import World
 from .agent import Agent, EventRecord, TargetRecord
@@ -364,6 +365,12 @@ class Simulation:
     def _identification(self, team: np.ndarray) -> dict[str, Any]:
         """How well the team identified the obstacles' insides (Sec. 4.3).
 
+        ``unreachable_free_cells``: free cells no agent can sense from anywhere
+        its centre can reach, d_o from every obstacle (a notch narrower than
+        2 d_o; :mod:`des_swarm.model.reachability`, ground truth, for metrics
+        only); ``reachable_coverage``: share of all the other cells the team
+        knows, which reaches 1 when it identified everything it could.
+
         ``fill_precision``: share of the cells filled by recognition whose centre
         lies inside an obstacle (1.0 means no fill ever marked a free cell);
         per obstacle k, ``obstacle_k_recall``: share of its inside cells the team
@@ -372,7 +379,14 @@ class Simulation:
         """
         which = self.world.obstacle_cells()
         filled = np.logical_or.reduce([a.filled for a in self.agents])
+        cfg = self.cfg
+        track = self.recorder.track_p
+        starts = np.asarray(track[0]).reshape(-1, 2) if track else self.state.p
+        unreachable = unreachable_free_in(self.world, cfg.control.d_o, cfg.sensing.r_s, starts)
+        others = ~unreachable
         out: dict[str, Any] = {
+            "unreachable_free_cells": int(unreachable.sum()),
+            "reachable_coverage": float((team[others] != 0).mean()) if others.any() else 1.0,
             "fill_cells": int(filled.sum()),
             "fill_precision": float((which[filled] >= 0).mean()) if filled.any() else None,
             "fill_false_cells": int((which[filled] < 0).sum()),
