@@ -30,10 +30,12 @@ import sys
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 
 import des_swarm as ds
 from des_swarm.config import from_dict, parse_overrides
+from des_swarm.model.polygons import is_convex, signed_area
 
 HERE = Path(__file__).parent
 sys.path.insert(0, str(HERE))
@@ -46,6 +48,11 @@ def scene_data(family: str, seed: int) -> dict:
     if family in nonconvex_scenes.FAMILIES:
         return nonconvex_scenes.scenario(family, seed)
     return scenes.scene(family, seed)
+
+
+def _convex(vertices) -> bool:
+    v = np.array(vertices, dtype=float)
+    return is_convex(v if signed_area(v) > 0 else v[::-1])
 
 
 def family_run(job: tuple[str, int, dict]) -> dict:
@@ -67,6 +74,10 @@ def family_run(job: tuple[str, int, dict]) -> dict:
     ts = pd.DataFrame(r.timeseries)
     hit = ts.loc[ts["coverage"] >= 1.0 - unreachable / team.size - 1e-9, "t"]
     which = r.config.world.obstacles
+    shape_convex = [ob.kind == "circle" or _convex(ob.vertices) for ob in which]
+    recalls = [s[f"obstacle_{k}_recall"] for k in range(len(which))]
+    concave = [x for x, c in zip(recalls, shape_convex, strict=True) if not c and x is not None]
+    convex = [x for x, c in zip(recalls, shape_convex, strict=True) if c and x is not None]
     left = sorted(
         {
             k
@@ -85,6 +96,8 @@ def family_run(job: tuple[str, int, dict]) -> dict:
         "recall_obstacle_min": min(
             (s[f"obstacle_{k}_recall"] for k in range(len(which))), default=1.0
         ),
+        "recall_nonconvex": float(np.mean(concave)) if concave else None,
+        "recall_convex": float(np.mean(convex)) if convex else None,
         "coverage": s["coverage"],
         "false_cells": s["fill_false_cells"],
         "recall": float((team[inside] == -1).mean()) if inside.any() else 1.0,
@@ -107,6 +120,8 @@ def families_table(df: pd.DataFrame) -> pd.DataFrame:
             "recall_mean": g["recall"].mean(),
             "recall_min": g["recall"].min(),
             "obstacle_recall_min": g["recall_obstacle_min"].min(),
+            "recall_convex": g["recall_convex"].mean(),
+            "recall_nonconvex": g["recall_nonconvex"].mean(),
             "unreachable_free_mean": g["unreachable_free"].mean(),
             "wall_s_mean": g["wall_time"].mean(),
         }
