@@ -127,23 +127,31 @@ def answer_radio(comp: pd.DataFrame, part: str, metric: str) -> list[str]:
 
 
 def answer_recalc(comp: pd.DataFrame, metric: str) -> list[str]:
-    """Q3: per team and radio, which criteria matter (Holm-adjusted against all criteria on)."""
+    """Q3: per team and radio, which criteria matter (Holm-adjusted against all criteria on).
+
+    A level whose runs are identical to the reference's, seed for seed (difference
+    and its sd both 0), changed no decision: that criterion never acts alone there.
+    """
     sub = comp[(comp["part"] == "recalc") & (comp["against"] == "recalc=all")]
     sub = sub[sub["metric"] == metric]
     lines = []
     for (team, radio), s in sub.groupby(
         [sub["team"], sub["level"].str.extract(r"radio=(\w+)")[0]], sort=False
     ):
-        sig = s[s["significant"]]
+        same = s[(s["diff"] == 0) & (s["sd"] == 0)]
+        rest = s.drop(same.index)
+        sig = rest[rest["significant"]]
+        names = ", ".join(f"`{r['level'].split(',')[0].split('=')[1]}`" for _, r in same.iterrows())
+        tail = f"; identical runs, seed for seed, with {names}" if len(same) else ""
         if sig.empty:
             lines.append(
                 f"- **{team} agents, radio `{radio}`**: no criterion matters detectably "
-                f"(largest |difference| {s['diff'].abs().max():.1f} s; minimum detectable "
-                f"effect about {s['mde'].median():.1f} s)."
+                f"(largest |difference| {rest['diff'].abs().max():.1f} s; minimum detectable "
+                f"effect about {rest['mde'].median():.1f} s){tail}."
             )
         else:
             parts = [f"`{r['level'].split(',')[0]}` {_diff(r)}" for _, r in sig.iterrows()]
-            lines.append(f"- **{team} agents, radio `{radio}`**: " + "; ".join(parts) + ".")
+            lines.append(f"- **{team} agents, radio `{radio}`**: " + "; ".join(parts) + f"{tail}.")
     return lines
 
 
