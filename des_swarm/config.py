@@ -421,6 +421,14 @@ class RecognitionConfig(_Section):
     arc_max_gap: float = _f(
         1.5, "arc_fit: longest stretch (m) of the covered arc without a point", *_pos
     )
+    edge_max_gap: float = _f(
+        3.0,
+        "the paper's polygon fill waits until every side of the recognised polygon has "
+        "pooled boundary points along it with no stretch longer than this (m): a side "
+        "closed across a notch's mouth has none; inf = the paper",
+        *_pos,
+        inf=True,
+    )
     jump_test: bool = _f(
         True,
         "an obstacle whose closest point moves farther than the agent between two samples "
@@ -1162,6 +1170,7 @@ EXTENSIONS_OFF: dict[str, Any] = {
     "recognition.arc_fit": False,
     "recognition.share_boundary": False,
     "recognition.jump_test": False,
+    "recognition.edge_max_gap": math.inf,
     "recalc.progress_timeout": 0,
     "recalc.stuck_window": 0,
     "circumnavigation.lap_release": False,

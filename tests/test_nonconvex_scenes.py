@@ -106,3 +106,17 @@ def test_probe_runs_and_rereads_its_runs_alike(tmp_path, capsys):
     again = capsys.readouterr().out.splitlines()
     assert live == again and len(live) == 2
     assert live[0].split()[:3] == ["family", "seed", "reach_cov"]
+
+
+@pytest.mark.parametrize(
+    ("family", "seed", "loss"),
+    [
+        ("U", 9, 0.5),  # the recogniser closed its polygon across the notch: 29 false cells
+        ("U", 0, 0.0),  # the paper's recogniser filled this U's notch (46 false cells)
+        ("star", 7, 0.0),
+    ],
+)
+def test_non_convex_obstacles_are_never_filled_wrongly(family, seed, loss):
+    cfg = scenes.config(family, seed).replace({"sim.t_max": 400.0, "radio.loss": loss})
+    s = ds.run(cfg, seed=seed).summary
+    assert s["fill_false_cells"] == 0

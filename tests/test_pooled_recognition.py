@@ -25,6 +25,7 @@ from des_swarm.model.recognition import (
     BoundaryStore,
     _convex_hull,
     arc_circle,
+    edges_observed,
     hull_cells,
     jump_shows_concave,
     shows_concave,
@@ -267,3 +268,15 @@ def test_points_of_one_straight_side_show_no_concavity():
         channel.inboxes[0].put(Message(BOUNDARY, 1, 0, payload, len(payload), env.now))
     env.run(until=env.now + ticks(2.0))
     assert not any(e.kind == "not_convex" for e in agent.events)
+
+
+def test_a_polygon_closed_across_an_unsensed_notch_mouth_is_not_filled_yet():
+    """The recogniser's polygon is filled only once every side has sensed points along it."""
+    square = np.array([[0, 0], [20, 0], [20, 20], [0, 20]], float)
+    sides = [np.linspace(square[i], square[(i + 1) % 4], 81) for i in range(4)]
+    traced = np.concatenate(sides)
+    assert edges_observed(square, traced, 3.0)
+    mouth = traced[~((traced[:, 1] == 20) & (traced[:, 0] > 8) & (traced[:, 0] < 12))]
+    assert not edges_observed(square, mouth, 3.0)  # 4 m of the top side never sensed
+    assert edges_observed(square, mouth, 5.0) and edges_observed(square, mouth, math.inf)
+    assert not edges_observed(square, np.zeros((0, 2)), 3.0)

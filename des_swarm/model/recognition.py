@@ -819,6 +819,38 @@ def jump_shows_concave(
     return dq > dp + tol
 
 
+def edges_observed(
+    vertices: np.ndarray, points: np.ndarray, max_gap: float, tol: float = 0.5
+) -> bool:
+    """Whether every side of a recognised polygon has sensed points along it, no gap > max_gap.
+
+    Not in the paper (``docs/design.md``). A side is sampled by the points
+    within ``tol`` of it; the largest stretch of the side (ends included)
+    without such a point must not exceed ``max_gap``. The paper's recogniser
+    closes its polygon from the last corner back to the first: across the
+    mouth of a notch that no agent passed, that closing side is a chord with
+    no sensed point on it, and the fill would claim the notch.
+    """
+    v = np.asarray(vertices, dtype=float)
+    pts = np.asarray(points, dtype=float).reshape(-1, 2)
+    if not np.isfinite(max_gap):
+        return True
+    if len(pts) == 0:
+        return False
+    a, b = v, np.roll(v, -1, axis=0)
+    e = b - a
+    length = np.hypot(e[:, 0], e[:, 1])
+    for j in np.flatnonzero(length > 0):
+        rel = pts - a[j]
+        along = (rel @ e[j]) / length[j]
+        off = np.abs(e[j, 0] * rel[:, 1] - e[j, 1] * rel[:, 0]) / length[j]
+        on = (off <= tol) & (along >= -tol) & (along <= length[j] + tol)
+        t = np.sort(np.concatenate([[0.0, length[j]], np.clip(along[on], 0.0, length[j])]))
+        if float(np.diff(t).max()) > max_gap:
+            return False
+    return True
+
+
 def _faced(mid: np.ndarray, blockers: np.ndarray | None, dist: float, bounds) -> bool:
     """Whether another obstacle's sensed boundary or the area's edge lies within ``dist``."""
     if blockers is not None and len(blockers):

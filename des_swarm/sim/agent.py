@@ -72,6 +72,7 @@ from ..model.recognition import (
     arc_circle,
     circle_cells,
     convex_evidence,
+    edges_observed,
     hull_cells,
     jump_shows_concave,
     polygon_cells,
@@ -378,6 +379,14 @@ class Agent:
         shape = self.shapes[k]
         if not isinstance(shape, Circle) and self._shown_concave(k):
             return 0  # the pooled boundary shows a concave part: a convex fill would be wrong
+        rc = self.cfg.recognition
+        if (
+            isinstance(shape, Polygon)
+            and not shared
+            and self._pooled
+            and not edges_observed(shape.vertices, self.boundary.points(k), rc.edge_max_gap)
+        ):
+            return 0  # a side without sensed points: wait (retried while following k)
         if isinstance(shape, Circle):
             mask = circle_cells(grid.xc, grid.yc, shape, margin=shape.tol)
         elif self.cfg.recognition.polygon_fill == "vertices" or shared:
