@@ -8,7 +8,7 @@ Usage::
 Runs the paper scenario (``sim.t_max`` = 200, stopping at full coverage) for
 seeds 0 .. seeds-1 with the package in DIR ("old") and with this checkout
 ("new"), each in its own process, and prints, for ``time_to_coverage_100``
-and the coverage at 60 s, the paired difference new - old with its 95 %
+time_to_coverage_99 and the coverage at 60 s, the paired difference new - old with its 95 %
 t-interval, and whether that interval holds 0 and lies within +-5 % of the
 old mean. A run that completed before 60 s has coverage 1 at 60 s.
 ``--old`` / ``--new`` reuse (or keep) the per-seed summaries as JSON lines.
@@ -25,11 +25,12 @@ import sys
 from pathlib import Path
 
 ROOT = Path(__file__).parent.parent
-METRICS = ("time_to_coverage_100", "coverage_at_60")
+METRICS = ("time_to_coverage_100", "time_to_coverage_99", "coverage_at_60")
 
 WORKER = """
 import json, sys
 import des_swarm as ds
+print("importing", ds.__file__, file=sys.stderr)
 out, n, t_max = sys.argv[1], int(sys.argv[2]), float(sys.argv[3])
 with open(out, "w") as f:
     for s in range(n):
@@ -46,15 +47,20 @@ def summaries(path: Path, package: Path, seeds: int, t_max: float) -> list[dict]
     """Per-seed summaries, read from ``path`` or computed with ``package`` into it."""
     if not path.exists():
         env = dict(os.environ, PYTHONPATH=str(package))
-        cmd = [sys.executable, "-c", WORKER, str(path), str(seeds), str(t_max)]
-        subprocess.run(cmd, env=env, check=True)
+        cmd = [sys.executable, "-c", WORKER, str(path.resolve()), str(seeds), str(t_max)]
+        # In the package's folder: ``python -c`` puts the working directory first on
+        # sys.path, so run from anywhere else it would import whatever des_swarm is there.
+        subprocess.run(cmd, env=env, check=True, cwd=package)
     return [json.loads(line) for line in path.read_text().splitlines() if line.strip()]
 
 
-def value(summary: dict, key: str) -> float:
-    """The metric of one run (coverage 1 at 60 s for a run that had completed by then)."""
+def value(summary: dict, key: str, t_max: float) -> float:
+    """The metric of one run: coverage 1 at 60 s for a run that had completed by then;
+    a time never reached counts at t_max (censored: the mean is then restricted to t_max)."""
     x = summary.get(key)
-    return 1.0 if x is None and key == "coverage_at_60" else float(x)
+    if x is None:
+        return 1.0 if key == "coverage_at_60" else t_max
+    return float(x)
 
 
 def main() -> None:
@@ -77,8 +83,9 @@ def main() -> None:
     print("| metric | old mean | new mean | mean difference | 95 % CI | holds 0 | within +-5 % |")
     print("|---|---|---|---|---|---|---|")
     for key in METRICS:
-        a = [value(o, key) for o in old]
-        b = [value(n, key) for n in new]
+        a = [value(o, key, args.t_max) for o in old]
+        b = [value(n, key, args.t_max) for n in new]
+        cens = sum(o.get(key) is None for o in old), sum(n.get(key) is None for n in new)
         d = [y - x for x, y in zip(a, b, strict=True)]
         mean = sum(d) / k
         sd = math.sqrt(sum((x - mean) ** 2 for x in d) / (k - 1)) if k > 1 else 0.0
@@ -89,8 +96,13 @@ def main() -> None:
             f"| {key} | {sum(a) / k:.4f} | {sum(b) / k:.4f} | {mean:+.4g} | "
             f"[{lo:+.4g}, {hi:+.4g}] | {'yes' if lo <= 0 <= hi else 'no'} | "
             f"{'yes' if -bound <= lo and hi <= bound else 'no'} (+-{bound:.4g}) |"
+            + (f" censored at t_max: {cens[0]} old, {cens[1]} new" if any(cens) else "")
         )
-    same = sum(value(o, m) == value(n, m) for o, n in zip(old, new, strict=True) for m in METRICS)
+    same = sum(
+        value(o, m, args.t_max) == value(n, m, args.t_max)
+        for o, n in zip(old, new, strict=True)
+        for m in METRICS
+    )
     print(f"\nidentical values: {same} of {len(METRICS) * k}")
     gaps = [(n["min_agent_distance"], n["min_obstacle_distance"]) for n in new]
     print(
