@@ -174,24 +174,26 @@ def _scatter(
     return out
 
 
+def _scattered(
+    rng: np.random.Generator, half: float, counts: tuple[int, int], size: tuple, agents: int
+) -> dict:
+    """A scene of ``_scatter``'s obstacles (gaps >= 12 m), ``counts`` = [low, high), redrawn
+    until it holds at least ``low`` of them and is sensable."""
+    while True:
+        obs = _scatter(rng, half, int(rng.integers(*counts)), size, 12.0)
+        data = _scene(half, obs, agents)
+        if len(obs) >= counts[0] and sensable(data):
+            return data
+
+
 def convex(seed: int) -> dict:
     """3-5 random convex obstacles in 100 m, gaps >= 12 m, 3 agents."""
-    rng = np.random.default_rng([11, 1, seed])
-    while True:
-        obs = _scatter(rng, 50.0, int(rng.integers(3, 6)), (5.0, 13.0), 12.0)
-        data = _scene(50.0, obs, 3)
-        if len(obs) >= 3 and sensable(data):
-            return data
+    return _scattered(np.random.default_rng([11, 1, seed]), 50.0, (3, 6), (5.0, 13.0), 3)
 
 
 def large_random(seed: int) -> dict:
     """6-9 random convex obstacles in 200 m, gaps >= 12 m, 20 agents."""
-    rng = np.random.default_rng([11, 5, seed])
-    while True:
-        obs = _scatter(rng, 100.0, int(rng.integers(6, 10)), (6.0, 22.0), 12.0)
-        data = _scene(100.0, obs, 20)
-        if len(obs) >= 6 and sensable(data):
-            return data
+    return _scattered(np.random.default_rng([11, 5, seed]), 100.0, (6, 10), (6.0, 22.0), 20)
 
 
 def crowded(seed: int) -> dict:

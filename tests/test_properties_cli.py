@@ -231,6 +231,27 @@ EXPERIMENT_KEYS = ["scenario", "replications", "seed", "design", "metrics", "set
 EXPERIMENT_KEYS += ["base", "name", "profiles"]
 
 
+def _refused_or_completed(
+    command: str, path: Path, out: Path, loaded, product: str, capsys, clean: bool = True
+) -> None:
+    """Run ``des-swarm COMMAND path``: exit 2 with one error line exactly when the file was
+    refused on loading (``loaded`` None; with ``clean``, leaving no ``product``), else
+    complete with ``product`` written."""
+    o = _main([command, str(path), "--out", str(out), "--workers", "1", "--quiet"], capsys)
+    _no_traceback(o)
+    if o.rc == 2:
+        line = _one_error_line(o)
+        assert loaded is None, line
+        if clean:
+            assert not (out / product).exists()
+        _event(f"{command}: exit 2")
+    else:
+        _event(f"{command}: completed")
+        assert loaded is not None
+        assert (out / product).is_file()
+    shutil.rmtree(out, ignore_errors=True)
+
+
 @settings(
     max_examples=EXAMPLES["experiment"],
     deadline=None,
@@ -252,19 +273,7 @@ def test_sweep_refuses_or_completes_for_any_experiment_value(key, value, tmp_pat
         if len(runs) > 2 or max(r.config.sim.t_max for r in runs) > 1.0:
             _event("sweep: accepted, not run here")
             return  # accepted; too many or too long runs to finish here
-    out = tmp_path / "sweep"
-    o = _main(["sweep", str(path), "--out", str(out), "--workers", "1", "--quiet"], capsys)
-    _no_traceback(o)
-    if o.rc == 2:
-        line = _one_error_line(o)
-        assert exp is None, line
-        assert not (out / "runs.csv").exists()
-        _event("sweep: exit 2")
-    else:
-        _event("sweep: completed")
-        assert exp is not None
-        assert (out / "runs.csv").is_file()
-    shutil.rmtree(out, ignore_errors=True)
+    _refused_or_completed("sweep", path, tmp_path / "sweep", exp, "runs.csv", capsys)
 
 
 # -- tuning files ----------------------------------------------------------------------------
@@ -302,18 +311,7 @@ def test_tune_refuses_or_completes_for_any_tuning_value(key, value, tmp_path, ca
         if spec.sampler != "grid" or cost * (points + 1) > 8 or spec.base({}).sim.t_max > 1.0:
             _event("tune: accepted, not run here")
             return  # accepted; too many or too long runs to finish here
-    out = tmp_path / "tune"
-    o = _main(["tune", str(path), "--out", str(out), "--workers", "1", "--quiet"], capsys)
-    _no_traceback(o)
-    if o.rc == 2:
-        line = _one_error_line(o)
-        assert spec is None, line
-        _event("tune: exit 2")
-    else:
-        _event("tune: completed")
-        assert spec is not None
-        assert (out / "summary.md").is_file()
-    shutil.rmtree(out, ignore_errors=True)
+    _refused_or_completed("tune", path, tmp_path / "tune", spec, "summary.md", capsys, False)
 
 
 # -- animate's options -----------------------------------------------------------------------

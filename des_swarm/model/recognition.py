@@ -655,15 +655,19 @@ def polygon_vertex_cells(
     """
     xc = np.asarray(xc, dtype=float)[None, :]
     yc = np.asarray(yc, dtype=float)[:, None]
-    verts = np.asarray(polygon.vertices, dtype=float)
-    mask = np.ones((yc.shape[0], xc.shape[1]), dtype=bool)
+    return _inside_sides(xc, yc, np.asarray(polygon.vertices, dtype=float), margin)
+
+
+def _inside_sides(x: np.ndarray, y: np.ndarray, verts: np.ndarray, margin: float) -> np.ndarray:
+    """Centres (x a row, y a column) more than ``margin`` inside every side of a CCW polygon."""
+    mask = np.ones((y.shape[0], x.shape[1]), dtype=bool)
     for i in range(len(verts)):
         a, b = verts[i - 1], verts[i]
         e = b - a
         length = math.hypot(e[0], e[1])
         if length == 0.0:
             continue
-        mask &= (e[0] * (yc - a[1]) - e[1] * (xc - a[0])) / length > margin
+        mask &= (e[0] * (y - a[1]) - e[1] * (x - a[0])) / length > margin
     return mask
 
 
@@ -891,17 +895,7 @@ def hull_cells(
     r0, r1 = _section(yc, float(hull[:, 1].min()), float(hull[:, 1].max()))
     if c1 <= c0 or r1 <= r0:
         return out
-    x = xc[None, c0:c1]
-    y = yc[r0:r1, None]
-    mask = np.ones((r1 - r0, c1 - c0), dtype=bool)
-    for i in range(len(hull)):
-        a, b = hull[i - 1], hull[i]
-        e = b - a
-        length = math.hypot(e[0], e[1])
-        if length == 0.0:
-            continue
-        mask &= (e[0] * (y - a[1]) - e[1] * (x - a[0])) / length > margin
-    out[r0:r1, c0:c1] = mask
+    out[r0:r1, c0:c1] = _inside_sides(xc[None, c0:c1], yc[r0:r1, None], hull, margin)
     return out
 
 

@@ -202,6 +202,10 @@ class Agent:
         self._concave: set[int] = set()  # obstacles shown not convex: no hull fill
         self._contact: dict[int, tuple[np.ndarray, np.ndarray]] = {}  # last (p, q) per obstacle
         self._concave_news: set[int] = set()  # shown not convex here, not yet broadcast
+        # Boundary version at which each test last looked at an obstacle's pooled points.
+        self._convex_checked: dict[int, int] = {}
+        self._sides_checked: dict[int, int] = {}
+        self._seen_sides: set[int] = set()  # recognised polygons with every side sensed
         # Targets set aside (unreachable, stuck, lapped): (point, until when in s).
         self.aside: list[tuple[np.ndarray, float]] = []
         self._best_d = math.inf  # closest the agent has come to its target (m) ...
@@ -379,13 +383,7 @@ class Agent:
         shape = self.shapes[k]
         if not isinstance(shape, Circle) and self._shown_concave(k):
             return 0  # the pooled boundary shows a concave part: a convex fill would be wrong
-        rc = self.cfg.recognition
-        if (
-            isinstance(shape, Polygon)
-            and not shared
-            and self._pooled
-            and not edges_observed(shape.vertices, self.boundary.points(k), rc.edge_max_gap)
-        ):
+        if isinstance(shape, Polygon) and not shared and not self._sides_seen(k, shape):
             return 0  # a side without sensed points: wait (retried while following k)
         if isinstance(shape, Circle):
             mask = circle_cells(grid.xc, grid.yc, shape, margin=shape.tol)
@@ -447,12 +445,36 @@ class Agent:
                     self._hull_logged.add(k)
                     self._event("hull_fill", k, f"{cells} cells")
 
+    def _sides_seen(self, k: int, shape: Polygon) -> bool:
+        """Whether every side of ``shape`` has pooled points along it (``edge_max_gap``).
+
+        Re-checked only when obstacle ``k`` gained points; once true it stays true.
+        """
+        if not self._pooled or k in self._seen_sides:
+            return True
+        version = self.boundary.version.get(k, 0)
+        if self._sides_checked.get(k) == version:
+            return False
+        self._sides_checked[k] = version
+        gap = self.cfg.recognition.edge_max_gap
+        if edges_observed(shape.vertices, self.boundary.points(k), gap):
+            self._seen_sides.add(k)
+            return True
+        return False
+
     def _shown_concave(self, k: int) -> bool:
-        """Whether the pooled boundary points of obstacle ``k`` show it is not convex."""
+        """Whether the pooled boundary points of obstacle ``k`` show it is not convex.
+
+        Re-checked only when obstacle ``k`` gained points since the last check.
+        """
         if k in self._concave:
             return True
         if not self._pooled or self.boundary is None:
             return False
+        version = self.boundary.version.get(k, 0)
+        if self._convex_checked.get(k) == version:
+            return False
+        self._convex_checked[k] = version
         if shows_concave(self.boundary.points(k), self.cfg.recognition.hull_concave_tol):
             self._concave.add(k)
             self._event("not_convex", k, "boundary point inside the hull")
