@@ -576,3 +576,26 @@ def delta_tiles(mine, view, tile_change, since, tile, tell_all):
                         if x > view[r, c]:
                             view[r, c] = x
     return region, a0, b0
+
+
+@njit(cache=True)
+def segment_occupied(m, x0, y0, cell, ax, ay, bx, by, n, occupied):
+    """Whether a cell equal to ``occupied`` holds one of ``n`` samples of the segment a-b.
+
+    The samples are ``a + t (b - a)`` for ``t = np.linspace(0, 1, n)`` and the
+    cell of a point is :meth:`Grid.cell_of`'s (floor division, clipped), so
+    this gives the answer of the array test on the same samples.
+    """
+    ny, nx = m.shape
+    step = 1.0 / (n - 1)
+    dx = bx - ax
+    dy = by - ay
+    for k in range(n):
+        t = 1.0 if k == n - 1 else k * step
+        c = int((ax + t * dx - x0) // cell)
+        r = int((ay + t * dy - y0) // cell)
+        c = min(max(c, 0), nx - 1)
+        r = min(max(r, 0), ny - 1)
+        if m[r, c] == occupied:
+            return True
+    return False

@@ -63,6 +63,7 @@ from ..model import targeting
 from ..model.circumnavigation import ROUND, TRACK, Circumnavigator
 from ..model.circumnavigation import Params as NavParams
 from ..model.infomap import OCCUPIED, UNIDENTIFIED, InformationMap, join_into
+from ..model.kernels import segment_occupied
 from ..model.recognition import (
     BoundaryStore,
     Circle,
@@ -192,6 +193,7 @@ class Agent:
         self._following: set[int] = set()  # obstacles whose point chains are being fed
         self._irregular: set[int] = set()
         self.shapes: dict[int, Circle | Polygon] = {}  # recognised, by obstacle id
+        self._filled_circles: set[int] = set()
         self.filled = np.zeros(world.grid.shape, dtype=bool)  # cells this agent filled
         # Pooled boundary points (hull fill, arc fit, boundary messages), and what was
         # last evaluated of each obstacle.
@@ -343,7 +345,10 @@ class Agent:
         self._following = fed
         for k in sorted(fed):
             if k in self.shapes:
-                self._fill(k)  # the paper's polygon fill grows as the ring of occupied cells closes
+                # The paper's polygon fill grows as the ring of occupied cells closes; a
+                # circle's fill is done once made.
+                if k not in self._filled_circles:
+                    self._fill(k)
                 continue
             rec = self.recognizers.setdefault(k, ObstacleRecognizer(self._recognition))
             for point in points[ids == k]:
@@ -387,6 +392,7 @@ class Agent:
             return 0  # a side without sensed points: wait (retried while following k)
         if isinstance(shape, Circle):
             mask = circle_cells(grid.xc, grid.yc, shape, margin=shape.tol)
+            self._filled_circles.add(k)  # the same mask every time: a repeat marks nothing
         elif self.cfg.recognition.polygon_fill == "vertices" or shared:
             mask = polygon_vertex_cells(grid.xc, grid.yc, shape)
         else:
@@ -665,10 +671,10 @@ class Agent:
     def _line_occupied(self, a: np.ndarray, b: np.ndarray) -> bool:
         """Whether M_i has an occupied cell on the segment a-b (sampled every half cell)."""
         grid = self.world.grid
-        n = max(2, int(math.hypot(*(b - a)) / (0.5 * grid.cell)) + 1)
-        t = np.linspace(0.0, 1.0, n)[:, None]
-        r, c = grid.cell_of(a + t * (b - a))
-        return bool((self.map.m[r, c] == OCCUPIED).any())
+        ax, ay, bx, by = float(a[0]), float(a[1]), float(b[0]), float(b[1])
+        n = max(2, int(math.hypot(bx - ax, by - ay) / (0.5 * grid.cell)) + 1)
+        m = self.map.m
+        return segment_occupied(m, grid.x0, grid.y0, grid.cell, ax, ay, bx, by, n, OCCUPIED)
 
     # -- radio ----------------------------------------------------------------------------------
     def beacons(self):
