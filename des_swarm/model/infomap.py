@@ -138,7 +138,13 @@ class InformationMap:
         if len(points) == 0:
             return 0
         r, c = self.grid.cell_of(points)
-        cells = np.unique(r * self.grid.nx + c)
+        if len(r) == 1:  # one point (one obstacle in range): no sort needed
+            flat_cell = int(r[0]) * self.grid.nx + int(c[0])
+            if self.m.reshape(-1)[flat_cell] == OCCUPIED:
+                return 0
+            cells = np.array([flat_cell], dtype=np.intp)
+        else:
+            cells = np.unique(r * self.grid.nx + c)
         flat = self.m.reshape(-1)
         new = cells[flat[cells] != OCCUPIED]
         if len(new):
@@ -212,8 +218,8 @@ class InformationMap:
 
     def value_at(self, point: np.ndarray) -> int:
         """``m_i`` of the cell holding ``point``."""
-        r, c = self.grid.cell_of(point)
-        return int(self.m[r[0], c[0]])
+        r, c = self.grid.cell_index(float(point[0]), float(point[1]))
+        return int(self.m[r, c])
 
     def known_fraction(self) -> float:
         """Fraction of cells identified or occupied."""

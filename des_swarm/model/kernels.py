@@ -599,3 +599,41 @@ def segment_occupied(m, x0, y0, cell, ax, ay, bx, by, n, occupied):
         if m[r, c] == occupied:
             return True
     return False
+
+
+@njit(cache=True)
+def _cross(pts, o, a, b):
+    return (pts[a, 0] - pts[o, 0]) * (pts[b, 1] - pts[o, 1]) - (pts[a, 1] - pts[o, 1]) * (
+        pts[b, 0] - pts[o, 0]
+    )
+
+
+@njit(cache=True)
+def hull_chain(pts):
+    """Indices of the counter-clockwise convex hull of ``pts`` (sorted, distinct; monotone chain).
+
+    The chain of ``recognition._convex_hull``: lower hull, then upper, collinear
+    points dropped (a turn must be strictly to the left).
+    """
+    n = pts.shape[0]
+    out = np.empty(2 * n, dtype=np.int64)
+    k = 0
+    for i in range(n):
+        while k >= 2 and _cross(pts, out[k - 2], out[k - 1], i) <= 0.0:
+            k -= 1
+        out[k] = i
+        k += 1
+    lower = k
+    out2 = np.empty(n, dtype=np.int64)
+    u = 0
+    for i in range(n - 1, -1, -1):
+        while u >= 2 and _cross(pts, out2[u - 2], out2[u - 1], i) <= 0.0:
+            u -= 1
+        out2[u] = i
+        u += 1
+    res = np.empty(lower - 1 + u - 1, dtype=np.int64)
+    for j in range(lower - 1):
+        res[j] = out[j]
+    for j in range(u - 1):
+        res[lower - 1 + j] = out2[j]
+    return res

@@ -78,6 +78,12 @@ class Grid:
             np.maximum(col, 0), self.nx - 1
         )
 
+    def cell_index(self, x: float, y: float) -> tuple[int, int]:
+        """(row, col) of the cell holding the finite point (x, y): :meth:`cell_of` for one."""
+        col = min(max(int((x - self.x0) // self.cell), 0), self.nx - 1)
+        row = min(max(int((y - self.y0) // self.cell), 0), self.ny - 1)
+        return row, col
+
     def square(self, p: np.ndarray, half: float) -> tuple[slice, slice]:
         """Rows and columns of the cells whose centre is within ``half`` of ``p`` in x and in y."""
         half = float(half)
