@@ -420,7 +420,14 @@ class Channel:
 
 
 class Radio:
-    """One agent's transceiver: a FIFO transmit queue served by a transmitter process."""
+    """One agent's transceiver: a FIFO transmit queue served by a transmitter process.
+
+    With a finite bit rate each message holds the air for its size; the
+    transmitter process takes them from the queue (a ``simpy.Store``) one after
+    another. With an infinite bit rate a message takes no air time, so
+    :meth:`send` puts it on the air at once, in the order sent: what the
+    transmitter would do at the same instant, without its queue.
+    """
 
     def __init__(self, channel: Channel, owner: int, inbox: simpy.Store, link: LinkModel):
         self.channel = channel
@@ -438,7 +445,8 @@ class Radio:
         self._busy = False
         self._latency = ticks(cfg.latency)
         self._seq = 0
-        self.env.process(self.transmitter())
+        if self._finite:  # with infinite bandwidth, send() puts each message on the air
+            self.env.process(self.transmitter())
 
     @property
     def enabled(self) -> bool:
@@ -473,10 +481,14 @@ class Radio:
         if off:
             ch.drop_all(msg, off)
             return None
+        if not self._finite:  # no air time: on the air at once, nothing ever waits
+            ch.bytes_sent += msg.size
+            self._on_air(msg)
+            return msg
         # Waiting: queued messages not yet on the air (an idle transmitter takes the
-        # first at once). With infinite bandwidth nothing waits, so nothing overflows.
+        # first at once).
         waiting = len(self.queue.items) - (0 if self._busy else min(1, len(self.queue.items)))
-        if self._finite and waiting >= self.capacity:
+        if waiting >= self.capacity:
             ch.drop_all(msg, QUEUE)
             return None
         self.queue.put(msg)
@@ -516,8 +528,12 @@ class Radio:
             if off:  # the radio was off at some point of the transmission: it is lost
                 ch.drop_all(msg, off)
                 continue
-            arrival = PhasedTimeout(self.env, self._latency, RADIO, msg)
-            arrival.callbacks.append(self._arrive)
+            self._on_air(msg)
+
+    def _on_air(self, msg: Message) -> None:
+        """The message was sent (whole, radio on): it arrives after the latency."""
+        arrival = PhasedTimeout(self.env, self._latency, RADIO, msg)
+        arrival.callbacks.append(self._arrive)
 
     def _arrive(self, event: simpy.events.Event) -> None:
         self.channel.deliver(event.value, self.link)

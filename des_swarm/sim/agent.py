@@ -83,6 +83,7 @@ from ..model.recognition import (
 from ..model.world import WALL
 
 if TYPE_CHECKING:
+    from ..comm.messages import Message
     from ..comm.radio import Channel
     from ..config import Config
     from ..model.sensing import Sensors
@@ -760,7 +761,14 @@ class Agent:
         return view
 
     def receive(self):
-        """SimPy process: handle each delivered message."""
+        """SimPy process: handle each delivered message.
+
+        It waits on the inbox (a ``simpy.Store``) and, once woken, also handles
+        the messages delivered in the meantime, in their order of arrival: a
+        message handler changes only this agent's state, so one wake per batch
+        gives what one wake per message gives.
+        """
+        items = self.inbox.items
         while True:
             get = self.inbox.get()
             try:
@@ -768,31 +776,37 @@ class Agent:
             except simpy.Interrupt:
                 get.cancel()  # leave no pending request in the inbox
                 raise
-            self._heard[msg.sender] = self.env.now
-            if msg.kind == BEACON:
-                t, p, target = decode_beacon(msg.payload)
-                old = self.neighbours.get(msg.sender)
-                if old is None or old.t <= t:
-                    self.neighbours[msg.sender] = targeting.Report(t, p, target)
-            elif msg.kind == SHAPE:
-                k, shape = decode_shape(msg.payload)
-                if k not in self.shapes:
-                    self.shapes[k] = shape
-                    self._fill(k, shared=True)
-                    self._event("shape_received", k, f"from agent {msg.sender}")
-            elif msg.kind == BOUNDARY:
-                k, pts, not_convex = decode_boundary(msg.payload)
-                self.boundary.add(k, pts, relay=self.cfg.comm.relay)
-                if not_convex and k not in self._concave:
-                    self._concave.add(k)
-                    if self.cfg.comm.relay:  # passed on like the points
-                        self._concave_news.add(k)
-                    self._event("not_convex", k, f"from agent {msg.sender}")
-            elif msg.kind == MAP:
-                rows, cols, region = decode_map(msg.payload)
-                self.map.merge(region, rows, cols)
-                # The sender has everything it sent: no need to send it back.
-                join_into(self._view(msg.sender), region, rows, cols)
+            self.handle(msg)
+            while items:
+                self.handle(items.pop(0))
+
+    def handle(self, msg: Message) -> None:
+        """Take one delivered message: beacons update the neighbour table, maps join M_i."""
+        self._heard[msg.sender] = self.env.now
+        if msg.kind == BEACON:
+            t, p, target = decode_beacon(msg.payload)
+            old = self.neighbours.get(msg.sender)
+            if old is None or old.t <= t:
+                self.neighbours[msg.sender] = targeting.Report(t, p, target)
+        elif msg.kind == SHAPE:
+            k, shape = decode_shape(msg.payload)
+            if k not in self.shapes:
+                self.shapes[k] = shape
+                self._fill(k, shared=True)
+                self._event("shape_received", k, f"from agent {msg.sender}")
+        elif msg.kind == BOUNDARY:
+            k, pts, not_convex = decode_boundary(msg.payload)
+            self.boundary.add(k, pts, relay=self.cfg.comm.relay)
+            if not_convex and k not in self._concave:
+                self._concave.add(k)
+                if self.cfg.comm.relay:  # passed on like the points
+                    self._concave_news.add(k)
+                self._event("not_convex", k, f"from agent {msg.sender}")
+        elif msg.kind == MAP:
+            rows, cols, region = decode_map(msg.payload)
+            self.map.merge(region, rows, cols)
+            # The sender has everything it sent: no need to send it back.
+            join_into(self._view(msg.sender), region, rows, cols)
 
 
 def _lazy_zeros(shape: tuple[int, int]) -> np.ndarray:
