@@ -429,32 +429,52 @@ def best_cell(m, r0, r1, c0, c1, xc, yc, p, p_t, neighbours, exclude, exclude_ra
             d_self = math.hypot(x - px, y - py)
             cost = k1 * d_self + k2 * math.hypot(x - tx, y - ty)
             far = d_self > r_s
-            voronoi = True
-            for q in range(neighbours.shape[0]):
-                if not math.hypot(x - neighbours[q, 0], y - neighbours[q, 1]) >= d_self:
-                    voronoi = False
-                    break
+            # A level's best changes only for a cell cheaper than it (or its first cell),
+            # so the tests of exclusion and of the Voronoi cell (levels 0-2, level 0) are
+            # made only for cells that could change one of them: the same result.
+            if not found[4] or cost < best[4]:
+                found[4] = True
+                best[4] = cost
+                bx[4] = x
+                by[4] = y
+            if far and (not found[3] or cost < best[3]):
+                found[3] = True
+                best[3] = cost
+                bx[3] = x
+                by[3] = y
+            cand2 = not found[2] or cost < best[2]
+            cand1 = far and (not found[1] or cost < best[1])
+            cand0 = far and (not found[0] or cost < best[0])
+            if not (cand0 or cand1 or cand2):
+                continue
             allowed = True
             for e in range(exclude.shape[0]):
                 if not math.hypot(x - exclude[e, 0], y - exclude[e, 1]) >= exclude_radius:
                     allowed = False
                     break
-            for level in range(5):
-                if level == 0:
-                    ok = allowed and far and voronoi
-                elif level == 1:
-                    ok = allowed and far
-                elif level == 2:
-                    ok = allowed
-                elif level == 3:
-                    ok = far
-                else:
-                    ok = True
-                if ok and (not found[level] or cost < best[level]):
-                    found[level] = True
-                    best[level] = cost
-                    bx[level] = x
-                    by[level] = y
+            if not allowed:
+                continue
+            if cand2:
+                found[2] = True
+                best[2] = cost
+                bx[2] = x
+                by[2] = y
+            if cand1:
+                found[1] = True
+                best[1] = cost
+                bx[1] = x
+                by[1] = y
+            if cand0:
+                voronoi = True
+                for q in range(neighbours.shape[0]):
+                    if not math.hypot(x - neighbours[q, 0], y - neighbours[q, 1]) >= d_self:
+                        voronoi = False
+                        break
+                if voronoi:
+                    found[0] = True
+                    best[0] = cost
+                    bx[0] = x
+                    by[0] = y
     for level in range(5):
         if found[level]:
             return level, best[level], bx[level], by[level]
