@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .kernels import delta_tiles, delta_window, join_window
+from .kernels import delta_tiles, delta_window, join_window, join_window_both, touch_hits
 from .kernels import sense_disc as _sense_disc
 from .world import Grid
 
@@ -95,6 +95,14 @@ class InformationMap:
         k0, k1 = int(cols.min()) // TILE, int(cols.max()) // TILE + 1
         self.tile_change[t0:t1, k0:k1] = self.changes
 
+    def _touch_hits(self, r0: int, rows_hit: np.ndarray, c0: int, cols_hit: np.ndarray) -> None:
+        """:meth:`_touch` of the flagged rows (from ``r0``) and columns (from ``c0``)."""
+        self.changes += 1
+        touch_hits(
+            self.row_change, self.col_change, self.tile_change, self.changes,
+            r0, rows_hit, c0, cols_hit, TILE,
+        )  # fmt: skip
+
     def rows_changed_since(self, changes: int) -> np.ndarray:
         """Rows modified after the map's change count was ``changes``."""
         return np.flatnonzero(self.row_change > changes)
@@ -128,9 +136,7 @@ class InformationMap:
             float(p[0]), float(p[1]), float(r_s), rows_hit, cols_hit,
         )  # fmt: skip
         if n:
-            self._touch(
-                rows.start + np.flatnonzero(rows_hit), cols.start + np.flatnonzero(cols_hit)
-            )
+            self._touch_hits(rows.start, rows_hit, cols.start, cols_hit)
         return n
 
     def occupy(self, points: np.ndarray) -> int:
@@ -162,19 +168,29 @@ class InformationMap:
         return fresh
 
     def merge(
-        self, region: np.ndarray, rows: slice = slice(None), cols: slice = slice(None)
+        self,
+        region: np.ndarray,
+        rows: slice = slice(None),
+        cols: slice = slice(None),
+        also: np.ndarray | None = None,
     ) -> int:
         """Join a received map region (the window ``rows`` x ``cols``) into M_i.
 
-        Only the window is read and written. Returns the number of cells that changed.
+        Only the window is read and written. ``also``: a grid (e.g. what the sender
+        is known to have) that the region is joined into as well, in the same pass
+        (:func:`join_into` of it, without the bookkeeping). Returns the number of
+        cells of M_i that changed.
         """
         r0, c0 = _corner(self.m.shape, region.shape, rows, cols)
         region = np.ascontiguousarray(region)
         rows_hit = np.zeros(region.shape[0], dtype=np.bool_)
         cols_hit = np.zeros(region.shape[1], dtype=np.bool_)
-        n = join_window(rank(self.m), rank(region), r0, c0, rows_hit, cols_hit)
+        if also is None:
+            n = join_window(rank(self.m), rank(region), r0, c0, rows_hit, cols_hit)
+        else:
+            n = join_window_both(rank(self.m), rank(also), rank(region), r0, c0, rows_hit, cols_hit)
         if n:
-            self._touch(r0 + np.flatnonzero(rows_hit), c0 + np.flatnonzero(cols_hit))
+            self._touch_hits(r0, rows_hit, c0, cols_hit)
         return n
 
     def delta_since(

@@ -657,3 +657,47 @@ def hull_chain(pts):
     for j in range(u - 1):
         res[lower - 1 + j] = out2[j]
     return res
+
+
+@njit(cache=True)
+def touch_hits(row_change, col_change, tile_change, count, r0, rows_hit, c0, cols_hit, tile):
+    """Record change ``count`` of the rows and columns flagged in ``rows_hit``/``cols_hit``.
+
+    ``InformationMap._touch`` of the rows ``r0 + flatnonzero(rows_hit)`` and the
+    columns ``c0 + flatnonzero(cols_hit)`` (at least one of each flagged): their
+    change counts, and those of the tiles of their bounding box.
+    """
+    lo_r, hi_r = -1, -1
+    for i in range(rows_hit.shape[0]):
+        if rows_hit[i]:
+            row_change[r0 + i] = count
+            if lo_r < 0:
+                lo_r = r0 + i
+            hi_r = r0 + i
+    lo_c, hi_c = -1, -1
+    for i in range(cols_hit.shape[0]):
+        if cols_hit[i]:
+            col_change[c0 + i] = count
+            if lo_c < 0:
+                lo_c = c0 + i
+            hi_c = c0 + i
+    for a in range(lo_r // tile, hi_r // tile + 1):
+        for b in range(lo_c // tile, hi_c // tile + 1):
+            tile_change[a, b] = count
+
+
+@njit(cache=True)
+def join_window_both(m, view, region, r0, c0, rows_hit, cols_hit):
+    """:func:`join_window` of ``region`` into ``m``, and the same join into ``view``."""
+    n = 0
+    for r in range(region.shape[0]):
+        for c in range(region.shape[1]):
+            x = region[r, c]
+            if x > m[r0 + r, c0 + c]:
+                m[r0 + r, c0 + c] = x
+                rows_hit[r] = True
+                cols_hit[c] = True
+                n += 1
+            if x > view[r0 + r, c0 + c]:
+                view[r0 + r, c0 + c] = x
+    return n

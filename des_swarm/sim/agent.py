@@ -62,7 +62,7 @@ from ..comm.messages import (
 from ..model import targeting
 from ..model.circumnavigation import ROUND, TRACK, Circumnavigator
 from ..model.circumnavigation import Params as NavParams
-from ..model.infomap import OCCUPIED, UNIDENTIFIED, InformationMap, join_into
+from ..model.infomap import OCCUPIED, UNIDENTIFIED, InformationMap
 from ..model.kernels import segment_occupied
 from ..model.recognition import (
     BoundaryStore,
@@ -804,9 +804,8 @@ class Agent:
                 self._event("not_convex", k, f"from agent {msg.sender}")
         elif msg.kind == MAP:
             rows, cols, region = decode_map(msg.payload)
-            self.map.merge(region, rows, cols)
-            # The sender has everything it sent: no need to send it back.
-            join_into(self._view(msg.sender), region, rows, cols)
+            # The sender has everything it sent: no need to send it back (its view).
+            self.map.merge(region, rows, cols, also=self._view(msg.sender))
 
 
 def _lazy_zeros(shape: tuple[int, int]) -> np.ndarray:
