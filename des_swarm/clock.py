@@ -71,7 +71,9 @@ class PhasedTimeout(Event):
     def __init__(self, env: simpy.Environment, delay: int, phase: int, value: object = None):
         if delay < 0:
             raise ValueError(f"delay ({delay}) must be non-negative")
-        super().__init__(env)
+        # Event.__init__, then triggered with ``value`` (as simpy.Timeout does).
+        self.env = env
+        self.callbacks = []
         self._ok = True
         self._value = value
         env.schedule(self, phase, delay)

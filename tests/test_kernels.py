@@ -114,3 +114,87 @@ def test_incremental_team_map_and_counts_match_whole_map_arithmetic():
     known = np.count_nonzero(join_all(maps))
     lag = known - np.mean([np.count_nonzero(m) for m in maps])
     assert last["mean_map_lag"] == pytest.approx(lag)
+
+
+def _segment_reference(m, grid, a, b):
+    """The array test the segment kernel replaces: samples every half cell, cell_of, any."""
+    n = max(2, int(np.hypot(*(b - a)) / (0.5 * grid.cell)) + 1)
+    t = np.linspace(0.0, 1.0, n)[:, None]
+    r, c = grid.cell_of(a + t * (b - a))
+    return bool((m[r, c] == -1).any()), n
+
+
+def test_segment_kernel_matches_the_sampled_array_test():
+    rng = np.random.default_rng(3)
+    grid = World(ds.load().world).grid
+    hits = 0
+    for _ in range(2000):
+        m = np.zeros(grid.shape, dtype=np.int8)
+        m[rng.integers(0, grid.ny, 30), rng.integers(0, grid.nx, 30)] = -1
+        a, b = rng.uniform(-60, 60, (2, 2))  # beyond the area too: clipped like cell_of
+        want, n = _segment_reference(m, grid, a, b)
+        got = kernels.segment_occupied(m, grid.x0, grid.y0, grid.cell, *a, *b, n, -1)
+        assert got == want
+        hits += want
+    assert 100 < hits < 1900  # both answers were exercised
+
+
+def _chain_reference(points):
+    """Monotone chain over sorted distinct points, in plain Python."""
+    pts = [tuple(p) for p in np.unique(points, axis=0)]
+
+    def cross(o, a, b):
+        return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+
+    lower, upper = [], []
+    for p in pts:
+        while len(lower) >= 2 and cross(lower[-2], lower[-1], p) <= 0.0:
+            lower.pop()
+        lower.append(p)
+    for p in reversed(pts):
+        while len(upper) >= 2 and cross(upper[-2], upper[-1], p) <= 0.0:
+            upper.pop()
+        upper.append(p)
+    return np.array(lower[:-1] + upper[:-1])
+
+
+@pytest.mark.parametrize("kind", ["grid", "line", "cloud"])
+def test_hull_kernel_matches_the_monotone_chain(kind):
+    rng = np.random.default_rng(5)
+    for _ in range(300):
+        n = int(rng.integers(3, 40))
+        if kind == "grid":  # duplicates and collinear runs
+            pts = rng.integers(0, 5, (n, 2)).astype(float)
+        elif kind == "line":
+            x = rng.random(n)
+            pts = np.c_[x, 2 * x + 1]
+        else:
+            pts = rng.normal(size=(n, 2)) * 10
+        distinct = np.unique(pts, axis=0)
+        if len(distinct) < 3:
+            continue
+        np.testing.assert_array_equal(distinct[kernels.hull_chain(distinct)], _chain_reference(pts))
+
+
+def test_merge_with_a_view_is_merge_then_join_into():
+    from des_swarm.model.infomap import InformationMap, join_into
+
+    rng = np.random.default_rng(7)
+    grid = World(ds.load().world).grid
+    for _ in range(50):
+        base = rng.choice(np.array([0, 1, -1], dtype=np.int8), size=grid.shape)
+        view0 = rng.choice(np.array([0, 1, -1], dtype=np.int8), size=grid.shape)
+        r0, c0 = int(rng.integers(0, 80)), int(rng.integers(0, 80))
+        region = rng.choice(np.array([0, 1, -1], dtype=np.int8), size=(15, 12))
+        rows, cols = slice(r0, r0 + 15), slice(c0, c0 + 12)
+        one, two = InformationMap(grid), InformationMap(grid)
+        one.m[:], two.m[:] = base, base
+        v1, v2 = view0.copy(), view0.copy()
+        n1 = one.merge(region, rows, cols)
+        join_into(v1, region, rows, cols)
+        n2 = two.merge(region, rows, cols, also=v2)
+        assert n1 == n2
+        np.testing.assert_array_equal(one.m, two.m)
+        np.testing.assert_array_equal(v1, v2)
+        for name in ("row_change", "col_change", "tile_change"):
+            np.testing.assert_array_equal(getattr(one, name), getattr(two, name))

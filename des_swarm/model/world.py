@@ -87,9 +87,10 @@ class Grid:
     def square(self, p: np.ndarray, half: float) -> tuple[slice, slice]:
         """Rows and columns of the cells whose centre is within ``half`` of ``p`` in x and in y."""
         half = float(half)
-        cols = self._span(float(p[0]), half, self.x0, self.nx)
-        rows = self._span(float(p[1]), half, self.y0, self.ny)
-        return rows, cols
+        x, y = p[0], p[1]
+        return self._span(float(y), half, self.y0, self.ny), self._span(
+            float(x), half, self.x0, self.nx
+        )
 
     def _span(self, x: float, half: float, origin: float, n: int) -> slice:
         """Indices k with ``|origin + (k + 0.5) cell - x| <= half``, exactly.
