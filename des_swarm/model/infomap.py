@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .kernels import delta_tiles, delta_window, join_window, join_window_both, touch_hits
+from .kernels import delta_tiles, delta_window, join_window, merge_window, touch_hits
 from .kernels import sense_disc as _sense_disc
 from .world import Grid
 
@@ -43,6 +43,9 @@ def join_all(maps: list[np.ndarray]) -> np.ndarray:
     for m in maps[1:]:
         np.maximum(r, rank(m), out=r)
     return r.view(np.int8)
+
+
+_NO_VIEW = np.zeros((0, 0), dtype=np.uint8)
 
 
 def join_into(m: np.ndarray, region: np.ndarray, rows: slice, cols: slice) -> None:
@@ -95,12 +98,18 @@ class InformationMap:
         k0, k1 = int(cols.min()) // TILE, int(cols.max()) // TILE + 1
         self.tile_change[t0:t1, k0:k1] = self.changes
 
-    def _touch_hits(self, r0: int, rows_hit: np.ndarray, c0: int, cols_hit: np.ndarray) -> None:
-        """:meth:`_touch` of the flagged rows (from ``r0``) and columns (from ``c0``)."""
+    def _touch_hits(
+        self, r0: int, rows_hit: np.ndarray, c0: int, cols_hit: np.ndarray, box: bool = True
+    ) -> None:
+        """:meth:`_touch` of the flagged rows (from ``r0``) and columns (from ``c0``).
+
+        ``box``: mark the tiles of their bounding box; False if the caller marked
+        the changed tiles itself (with the count this call records).
+        """
         self.changes += 1
         touch_hits(
             self.row_change, self.col_change, self.tile_change, self.changes,
-            r0, rows_hit, c0, cols_hit, TILE,
+            r0, rows_hit, c0, cols_hit, TILE, box,
         )  # fmt: skip
 
     def rows_changed_since(self, changes: int) -> np.ndarray:
@@ -185,12 +194,13 @@ class InformationMap:
         region = np.ascontiguousarray(region)
         rows_hit = np.zeros(region.shape[0], dtype=np.bool_)
         cols_hit = np.zeros(region.shape[1], dtype=np.bool_)
-        if also is None:
-            n = join_window(rank(self.m), rank(region), r0, c0, rows_hit, cols_hit)
-        else:
-            n = join_window_both(rank(self.m), rank(also), rank(region), r0, c0, rows_hit, cols_hit)
-        if n:
-            self._touch_hits(r0, rows_hit, c0, cols_hit)
+        view = _NO_VIEW if also is None else rank(also)
+        n = merge_window(
+            rank(self.m), view, rank(region), r0, c0, rows_hit, cols_hit,
+            self.tile_change, self.changes + 1, TILE,
+        )  # fmt: skip
+        if n:  # the tiles of the changed cells carry count changes + 1 already
+            self._touch_hits(r0, rows_hit, c0, cols_hit, box=False)
         return n
 
     def delta_since(

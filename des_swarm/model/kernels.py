@@ -377,29 +377,30 @@ def control_step(
 
 
 @njit(cache=True)
-def absorb(m, row_change, since, team, row_known):
-    """Join the rows of one map changed after change count ``since`` into the team map.
+def absorb(m, tile_change, since, tile, team, tile_known):
+    """Join the tiles of one map changed after change count ``since`` into the team map.
 
     ``m`` and ``team`` are maps viewed as uint8 (the lattice order of
-    ``infomap.rank``, so the join is a maximum); ``row_known`` (ny,) holds the
-    map's known cells per row and is brought up to date. Returns the map's known
-    cells in all.
+    ``infomap.rank``, so the join is a maximum); ``tile_known`` (tiles of
+    ``tile`` x ``tile`` cells) holds the map's known cells per tile and is
+    brought up to date. Returns the map's known cells in all.
     """
     ny, nx = m.shape
-    for r in range(ny):
-        if row_change[r] <= since:
-            continue
-        known = 0
-        for c in range(nx):
-            x = m[r, c]
-            if x != 0:
-                known += 1
-            if x > team[r, c]:
-                team[r, c] = x
-        row_known[r] = known
+    nty, ntx = tile_change.shape
     total = 0
-    for r in range(ny):
-        total += row_known[r]
+    for ta in range(nty):
+        for tb in range(ntx):
+            if tile_change[ta, tb] > since:
+                known = 0
+                for r in range(ta * tile, min((ta + 1) * tile, ny)):
+                    for c in range(tb * tile, min((tb + 1) * tile, nx)):
+                        x = m[r, c]
+                        if x != 0:
+                            known += 1
+                        if x > team[r, c]:
+                            team[r, c] = x
+                tile_known[ta, tb] = known
+            total += tile_known[ta, tb]
     return total
 
 
@@ -535,6 +536,31 @@ def join_window(m, region, r0, c0, rows_hit, cols_hit):
 
 
 @njit(cache=True)
+def merge_window(m, view, region, r0, c0, rows_hit, cols_hit, tile_change, count, tile):
+    """:func:`join_window` of ``region`` into ``m``, recording the tiles it changed.
+
+    Each changed cell's tile gets change count ``count`` in ``tile_change``
+    (only those: a region spanning two distant patches marks no tile between
+    them). With ``view`` of ``m``'s shape (not ``(0, 0)``), the region is also
+    joined into ``view``, in the same pass.
+    """
+    both = view.shape[0] > 0
+    n = 0
+    for r in range(region.shape[0]):
+        for c in range(region.shape[1]):
+            x = region[r, c]
+            if x > m[r0 + r, c0 + c]:
+                m[r0 + r, c0 + c] = x
+                rows_hit[r] = True
+                cols_hit[c] = True
+                tile_change[(r0 + r) // tile, (c0 + c) // tile] = count
+                n += 1
+            if both and x > view[r0 + r, c0 + c]:
+                view[r0 + r, c0 + c] = x
+    return n
+
+
+@njit(cache=True)
 def sense_disc(m, r0, r1, c0, c1, xc, yc, px, py, radius, rows_hit, cols_hit):
     """Identify the unidentified cells of ``m[r0:r1, c0:c1]`` within ``radius`` of (px, py).
 
@@ -660,12 +686,13 @@ def hull_chain(pts):
 
 
 @njit(cache=True)
-def touch_hits(row_change, col_change, tile_change, count, r0, rows_hit, c0, cols_hit, tile):
+def touch_hits(row_change, col_change, tile_change, count, r0, rows_hit, c0, cols_hit, tile, box):
     """Record change ``count`` of the rows and columns flagged in ``rows_hit``/``cols_hit``.
 
     ``InformationMap._touch`` of the rows ``r0 + flatnonzero(rows_hit)`` and the
     columns ``c0 + flatnonzero(cols_hit)`` (at least one of each flagged): their
-    change counts, and those of the tiles of their bounding box.
+    change counts, and with ``box`` those of the tiles of their bounding box
+    (without, the caller recorded the tiles itself).
     """
     lo_r, hi_r = -1, -1
     for i in range(rows_hit.shape[0]):
@@ -681,23 +708,7 @@ def touch_hits(row_change, col_change, tile_change, count, r0, rows_hit, c0, col
             if lo_c < 0:
                 lo_c = c0 + i
             hi_c = c0 + i
-    for a in range(lo_r // tile, hi_r // tile + 1):
-        for b in range(lo_c // tile, hi_c // tile + 1):
-            tile_change[a, b] = count
-
-
-@njit(cache=True)
-def join_window_both(m, view, region, r0, c0, rows_hit, cols_hit):
-    """:func:`join_window` of ``region`` into ``m``, and the same join into ``view``."""
-    n = 0
-    for r in range(region.shape[0]):
-        for c in range(region.shape[1]):
-            x = region[r, c]
-            if x > m[r0 + r, c0 + c]:
-                m[r0 + r, c0 + c] = x
-                rows_hit[r] = True
-                cols_hit[c] = True
-                n += 1
-            if x > view[r0 + r, c0 + c]:
-                view[r0 + r, c0 + c] = x
-    return n
+    if box:
+        for a in range(lo_r // tile, hi_r // tile + 1):
+            for b in range(lo_c // tile, hi_c // tile + 1):
+                tile_change[a, b] = count

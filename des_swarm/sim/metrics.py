@@ -19,7 +19,7 @@ import numpy as np
 
 from ..clock import RECORD, at_phase, seconds, ticks, until_next
 from ..model import kernels
-from ..model.infomap import rank
+from ..model.infomap import TILE, rank
 from . import comm_metrics
 
 if TYPE_CHECKING:
@@ -67,7 +67,8 @@ class Recorder:
         """The team's map: the join of the agents' maps, brought up to date at each sample."""
         n = len(agents)
         self._known = np.zeros(n, dtype=np.int64)  # known cells of each agent's map
-        self._row_known = np.zeros((n, world.grid.ny), dtype=np.int64)  # ... per row
+        tiles = agents[0].map.tile_change.shape if n else (0, 0)
+        self._tile_known = np.zeros((n, *tiles), dtype=np.int64)  # ... per map tile
         self._absorbed = np.full(n, -1, dtype=np.int64)  # map change count last absorbed
         free = world.truth == 1
         self._free = free
@@ -141,19 +142,19 @@ class Recorder:
             yield until_next(env, period, RECORD)
 
     def _absorb(self) -> None:
-        """Join into :attr:`team` the rows each agent's map changed since the last sample.
+        """Join into :attr:`team` the tiles each agent's map changed since the last sample.
 
         Maps only grow, so the team map stays the join of all maps
-        (``infomap.join_all``) while only changed rows are read; the agents'
-        known-cell counts are kept per row the same way.
+        (``infomap.join_all``) while only changed tiles are read; the agents'
+        known-cell counts are kept per tile the same way.
         """
         team = rank(self.team)
-        absorbed, known, row_known = self._absorbed, self._known, self._row_known
+        absorbed, known, tile_known = self._absorbed, self._known, self._tile_known
         for k, a in enumerate(self.agents):
             mp = a.map
             if mp.changes != absorbed[k]:
                 known[k] = kernels.absorb(
-                    rank(mp.m), mp.row_change, absorbed[k], team, row_known[k]
+                    rank(mp.m), mp.tile_change, absorbed[k], TILE, team, tile_known[k]
                 )
                 absorbed[k] = mp.changes
 
