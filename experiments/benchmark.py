@@ -31,8 +31,11 @@ alone and compared with the loop of the same scenario.
 
 ``--before DIR`` also times the simulator cases with the package found in DIR
 (e.g. a ``git worktree`` of an older commit), for before/after ratios.
-``--sweep`` also times ``des-swarm sweep experiments/comm_degradation.toml``
-(60 runs, 2 workers) as a whole process.
+``--sweep`` also times two whole processes: ``des-swarm sweep
+experiments/comm_degradation.toml`` (60 runs, 2 workers), and ``des-swarm run``
+of the paper scenario (outputs and figures included) against the simulation's
+own wall time (``wall_time`` of its ``summary.json``), with ``--before`` for
+both codes.
 """
 
 from __future__ import annotations
@@ -339,11 +342,34 @@ def main() -> None:
             results["sweep_wall"] = time.perf_counter() - t0
         print(f"\ndes-swarm sweep experiments/comm_degradation.toml (60 runs, 2 workers): "
               f"{results['sweep_wall']:.1f} s")  # fmt: skip
+        results["run_process"] = {}
+        for label, path in (("after", str(ROOT)), ("before", before)):
+            if path is None:
+                continue
+            r = run_process(path)
+            results["run_process"][label] = r
+            ratio_run = r["process"] / r["simulation"]
+            print(f"des-swarm run (paper scenario), {label}: {r['process']:.2f} s as a process, "
+                  f"simulation {r['simulation']:.2f} s: {ratio_run:.2f}x")  # fmt: skip
 
     if args.json:
         args.json.write_text(json.dumps(results, indent=1))
     if args.plot:
         plot(results, args.plot)
+
+
+def run_process(path: str) -> dict:
+    """Wall time of ``des-swarm run`` of the paper scenario as a whole process, and its own."""
+    with tempfile.TemporaryDirectory() as out:
+        env = dict(os.environ, PYTHONPATH=str(path))
+        t0 = time.perf_counter()
+        subprocess.run(
+            [sys.executable, "-m", "des_swarm.cli", "run", "--out", out + "/run"],
+            env=env, cwd=path, check=True, stdout=subprocess.DEVNULL,
+        )  # fmt: skip
+        wall = time.perf_counter() - t0
+        summary = json.loads(Path(out, "run", "summary.json").read_text())
+    return {"process": wall, "simulation": summary["wall_time"]}
 
 
 def plot(results: dict, path: Path) -> None:
