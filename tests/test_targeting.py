@@ -16,6 +16,7 @@ from des_swarm.model.targeting import (
     benefit,
     check,
     select,
+    voronoi_reach,
 )
 from des_swarm.model.world import World
 
@@ -111,3 +112,59 @@ def test_compiled_search_is_the_array_search(seed, known, n_neighbours, n_exclud
     else:
         assert (level, cost) == (want[0], want[1])
         np.testing.assert_array_equal([bx, by], want[2])
+
+
+BIG = World(WorldConfig(x_range=(-150.0, 150.0), y_range=(-100.0, 100.0), obstacles=())).grid
+
+
+@settings(max_examples=150, deadline=None)
+@given(
+    seed=st.integers(0, 10_000),
+    ring=st.integers(2, 8),
+    arc=st.floats(0.5, 1.0),
+    spread=st.floats(8.0, 40.0),
+    sensed=st.floats(0.0, 80.0),
+)
+def test_select_stops_early_only_when_the_whole_grid_agrees(seed, ring, arc, spread, sensed):
+    """An agent among neighbours (all round it, or on one side: its Voronoi cell bounded or
+    not), the part of its Voronoi cell within ``sensed`` known: the search may stop
+    widening at level 1 once that cell lies inside its window; the answer must be the
+    whole-grid search's."""
+    rng = np.random.default_rng(seed)
+    p = rng.uniform(-100.0, 100.0, 2) * np.array([1.0, 0.6])
+    angles = np.sort(rng.uniform(0, 2 * np.pi * arc, ring))
+    unit = np.c_[np.cos(angles), np.sin(angles)]
+    neighbours = p + spread * rng.uniform(0.6, 1.4, (ring, 1)) * unit
+    xx, yy = np.meshgrid(BIG.xc, BIG.yc)
+    d = np.hypot(xx - p[0], yy - p[1])
+    mine = np.ones(BIG.shape, bool)
+    for q in neighbours:
+        mine &= np.hypot(xx - q[0], yy - q[1]) >= d
+    m = np.zeros(BIG.shape, dtype=np.int8)
+    m[(mine & (d <= sensed)) | (rng.random(BIG.shape) < 0.2)] = 1
+    p_t = p + rng.uniform(-15.0, 15.0, 2)
+    cfg = TargetingConfig()
+    exclude = p + rng.uniform(-20.0, 20.0, (int(rng.integers(0, 3)), 2))
+    got = select(m, BIG, p, p_t, neighbours, 10.0, cfg, exclude, 5.0)
+    level, _, x, y = best_cell(
+        m, 0, BIG.ny, 0, BIG.nx, BIG.xc, BIG.yc, p, p_t, neighbours, exclude.reshape(-1, 2),
+        5.0, 10.0, cfg.kappa1, cfg.kappa2,
+    )  # fmt: skip
+    assert (got is None) == (level < 0)
+    if got is not None:
+        np.testing.assert_array_equal(got, [x, y])
+
+
+def test_the_voronoi_reach_bounds_the_cells_nearer_the_agent():
+    rng = np.random.default_rng(11)
+    centres = BIG.centres()
+    for _ in range(200):
+        p = rng.uniform(-100.0, 100.0, 2)
+        neighbours = p + rng.uniform(-40.0, 40.0, (int(rng.integers(0, 7)), 2))
+        reach = voronoi_reach(p, neighbours, BIG)
+        d = np.hypot(*(centres - p).T)
+        inside = np.ones(len(centres), bool)
+        for q in neighbours:
+            inside &= np.hypot(*(centres - q).T) >= d
+        cheb = np.abs(centres - p).max(axis=1)
+        assert cheb[inside].max() <= reach + 1e-9

@@ -409,73 +409,92 @@ def absorb(m, tile_change, since, tile, team, tile_known):
 def best_cell(m, r0, r1, c0, c1, xc, yc, p, p_t, neighbours, exclude, exclude_radius, r_s, k1, k2):
     """Best unidentified cell of the window ``m[r0:r1, c0:c1]``, as ``targeting._best``.
 
-    One pass over the window in row-major order (the order of ``np.nonzero``),
-    keeping the first cell of least cost ``k1 ||p - x|| + k2 ||p_t - x||`` at each
-    relaxation level (0: X~_i, far from the agent, in its Voronoi cell and
-    outside the excluded discs; 1: far and not excluded; 2: not excluded; 3: far;
-    4: any). Returns (level, cost, x, y) of the strictest level that has a cell,
-    level -1 if the window holds no unidentified cell.
+    At each relaxation level (0: X~_i, far from the agent, in its Voronoi cell
+    and outside the excluded discs; 1: far and not excluded; 2: not excluded;
+    3: far; 4: any) the cell of least cost ``k1 ||p - x|| + k2 ||p_t - x||``,
+    the first in row-major order among equals (the order of ``np.nonzero``).
+    Returns (level, cost, x, y) of the strictest level that has a cell, level -1
+    if the window holds no unidentified cell.
+
+    The rows are visited from the agent's row outwards. Every level's best is at
+    most level 0's (level 0's cells are in every level's set), and a cell's cost
+    is at least ``k1 |x - px|`` and ``k1 |y - py|``; so once level 0 has a cell,
+    cells and rows beyond that bound cannot change any level and are not looked
+    at. Exclusion and the Voronoi cell are tested only for a cell that beats the
+    best of a level they decide. The result is that of the full row-major pass.
     """
     best = np.full(5, np.inf)
+    bidx = np.zeros(5, dtype=np.int64)
     bx = np.zeros(5)
     by = np.zeros(5)
     found = np.zeros(5, dtype=np.bool_)
+    beats = np.zeros(5, dtype=np.bool_)
     px, py, tx, ty = p[0], p[1], p_t[0], p_t[1]
-    for r in range(r0, r1):
+    width = m.shape[1]
+    # The agent's row (clipped to the window), then alternately the nearest row below
+    # and above: |y - py| grows on each side, so a side ends at its first row too far.
+    if r1 <= r0:
+        return -1, np.inf, 0.0, 0.0
+    mid = r0
+    while mid + 1 < r1 and yc[mid + 1] <= py:
+        mid += 1
+    down, up = mid, mid + 1
+    while down >= r0 or up < r1:
+        if down >= r0 and (up >= r1 or abs(yc[down] - py) <= abs(yc[up] - py)):
+            r = down
+            down -= 1
+        else:
+            r = up
+            up += 1
         y = yc[r]
+        if found[0] and k1 * abs(y - py) > best[0]:
+            if r <= mid:
+                down = r0 - 1  # the rows beyond it on this side are farther still
+            else:
+                up = r1
+            continue
         for c in range(c0, c1):
             if m[r, c] != 0:
                 continue
             x = xc[c]
+            if found[0] and k1 * abs(x - px) > best[0]:
+                continue
+            idx = r * width + c
             d_self = math.hypot(x - px, y - py)
             cost = k1 * d_self + k2 * math.hypot(x - tx, y - ty)
             far = d_self > r_s
-            # A level's best changes only for a cell cheaper than it (or its first cell),
-            # so the tests of exclusion and of the Voronoi cell (levels 0-2, level 0) are
-            # made only for cells that could change one of them: the same result.
-            if not found[4] or cost < best[4]:
-                found[4] = True
-                best[4] = cost
-                bx[4] = x
-                by[4] = y
-            if far and (not found[3] or cost < best[3]):
-                found[3] = True
-                best[3] = cost
-                bx[3] = x
-                by[3] = y
-            cand2 = not found[2] or cost < best[2]
-            cand1 = far and (not found[1] or cost < best[1])
-            cand0 = far and (not found[0] or cost < best[0])
-            if not (cand0 or cand1 or cand2):
+            # beats[l]: the cell beats level l's best (least cost, then row-major first)
+            for level in range(5):
+                beats[level] = (
+                    not found[level]
+                    or cost < best[level]
+                    or (cost == best[level] and idx < bidx[level])
+                )
+            beats[0] = beats[0] and far
+            beats[1] = beats[1] and far
+            beats[3] = beats[3] and far
+            if not (beats[0] or beats[1] or beats[2] or beats[3] or beats[4]):
                 continue
-            allowed = True
-            for e in range(exclude.shape[0]):
-                if not math.hypot(x - exclude[e, 0], y - exclude[e, 1]) >= exclude_radius:
-                    allowed = False
-                    break
-            if not allowed:
-                continue
-            if cand2:
-                found[2] = True
-                best[2] = cost
-                bx[2] = x
-                by[2] = y
-            if cand1:
-                found[1] = True
-                best[1] = cost
-                bx[1] = x
-                by[1] = y
-            if cand0:
-                voronoi = True
+            if beats[0] or beats[1] or beats[2]:  # levels that exclusion decides
+                allowed = True
+                for e in range(exclude.shape[0]):
+                    if not math.hypot(x - exclude[e, 0], y - exclude[e, 1]) >= exclude_radius:
+                        allowed = False
+                        break
+                if not allowed:
+                    beats[0] = beats[1] = beats[2] = False
+            if beats[0]:  # the level that the Voronoi cell decides
                 for q in range(neighbours.shape[0]):
                     if not math.hypot(x - neighbours[q, 0], y - neighbours[q, 1]) >= d_self:
-                        voronoi = False
+                        beats[0] = False
                         break
-                if voronoi:
-                    found[0] = True
-                    best[0] = cost
-                    bx[0] = x
-                    by[0] = y
+            for level in range(5):
+                if beats[level]:
+                    found[level] = True
+                    best[level] = cost
+                    bidx[level] = idx
+                    bx[level] = x
+                    by[level] = y
     for level in range(5):
         if found[level]:
             return level, best[level], bx[level], by[level]

@@ -108,6 +108,7 @@ def select(
         else np.ascontiguousarray(np.asarray(exclude, dtype=np.float64).reshape(-1, 2))
     )
     xc, yc = grid.xc, grid.yc
+    reach = None  # how far from p the agent's Voronoi cell extends (computed if needed)
     while True:
         rows, cols = grid.square(p, half)
         covers = rows == slice(0, grid.ny) and cols == slice(0, grid.nx)
@@ -118,10 +119,52 @@ def select(
         )  # fmt: skip
         if covers:
             return None if level < 0 else np.array([x, y])
-        # Conclusive only for the strict set X~_i: cells outside might satisfy it.
-        if level == 0 and cost <= cfg.kappa1 * half:
-            return np.array([x, y])
+        # Conclusive only for the strict set X~_i: cells outside might satisfy it,
+        # unless the agent's Voronoi cell lies inside the window; then the first
+        # relaxation (level 1) is conclusive on the same bound.
+        if cost <= cfg.kappa1 * half:
+            if level == 0:
+                return np.array([x, y])
+            if level == 1:
+                if reach is None:
+                    reach = voronoi_reach(p, nbrs, grid)
+                if reach + grid.cell <= half:
+                    return np.array([x, y])
         half *= 2.0
+
+
+def voronoi_reach(p: np.ndarray, neighbours: np.ndarray, grid: Grid) -> float:
+    """How far (in x or y) from ``p`` its Voronoi cell reaches within the grid's area.
+
+    The cell (points no closer to a neighbour than to ``p``) is the grid's
+    rectangle cut by the half-plane of each neighbour's bisector
+    (Sutherland-Hodgman); returns the largest ``max(|x - px|, |y - py|)`` over its
+    vertices, so every cell centre in the Voronoi cell lies within that distance of
+    ``p`` in x and in y (the polygon is convex). Used by :func:`select` to stop
+    widening its window once no cell outside can be in the agent's Voronoi cell.
+    """
+    x0, y0 = grid.x0, grid.y0
+    x1, y1 = x0 + grid.nx * grid.cell, y0 + grid.ny * grid.cell
+    poly = [(x0, y0), (x1, y0), (x1, y1), (x0, y1)]
+    px, py = float(p[0]), float(p[1])
+    for qx, qy in np.asarray(neighbours, dtype=float).reshape(-1, 2).tolist():
+        nx, ny = qx - px, qy - py
+        if nx == 0.0 and ny == 0.0:
+            continue  # a neighbour on the agent: equal distances, no constraint
+        c = 0.5 * (nx * (qx + px) + ny * (qy + py))  # kept: n . x <= c (p's side)
+        out = []
+        for k in range(len(poly)):
+            a, b = poly[k - 1], poly[k]
+            fa, fb = nx * a[0] + ny * a[1] - c, nx * b[0] + ny * b[1] - c
+            if fa <= 0.0:
+                out.append(a)
+            if (fa < 0.0 < fb) or (fb < 0.0 < fa):
+                t = fa / (fa - fb)
+                out.append((a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])))
+        poly = out
+        if not poly:
+            return 0.0
+    return max(max(abs(vx - px), abs(vy - py)) for vx, vy in poly)
 
 
 def _best(
