@@ -731,3 +731,25 @@ def touch_hits(row_change, col_change, tile_change, count, r0, rows_hit, c0, col
         for a in range(lo_r // tile, hi_r // tile + 1):
             for b in range(lo_c // tile, hi_c // tile + 1):
                 tile_change[a, b] = count
+
+
+@njit(cache=True)
+def _span(x, half, origin, c, n):
+    """Indices k with ``|origin + (k + 0.5) c - x| <= half``, exactly (as (k0, k1))."""
+    k0 = max(math.floor((x - half - origin) / c - 0.5), 0)
+    k1 = max(min(math.ceil((x + half - origin) / c - 0.5) + 1, n), k0)
+    while k0 < k1 and abs(origin + (k0 + 0.5) * c - x) > half:
+        k0 += 1
+    while k1 > k0 and abs(origin + (k1 - 0.5) * c - x) > half:
+        k1 -= 1
+    if k1 <= k0:
+        return k1, k1
+    return k0, k1
+
+
+@njit(cache=True)
+def square(px, py, half, x0, y0, cell, nx, ny):
+    """``Grid.square`` as (r0, r1, c0, c1): centres within ``half`` of (px, py) in x and y."""
+    r0, r1 = _span(py, half, y0, cell, ny)
+    c0, c1 = _span(px, half, x0, cell, nx)
+    return r0, r1, c0, c1

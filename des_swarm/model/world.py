@@ -10,7 +10,6 @@ are walls that repel agents like obstacles but are not mapped.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from functools import cached_property
 
@@ -18,6 +17,7 @@ import numpy as np
 
 from ..config import ConfigError, WorldConfig
 from . import polygons as poly
+from .kernels import square as _square
 
 WALL = -1
 """Obstacle id reported for the area's walls."""
@@ -85,28 +85,17 @@ class Grid:
         return row, col
 
     def square(self, p: np.ndarray, half: float) -> tuple[slice, slice]:
-        """Rows and columns of the cells whose centre is within ``half`` of ``p`` in x and in y."""
-        half = float(half)
-        x, y = p[0], p[1]
-        return self._span(float(y), half, self.y0, self.ny), self._span(
-            float(x), half, self.x0, self.nx
-        )
+        """Rows and columns of the cells whose centre is within ``half`` of ``p`` in x and in y.
 
-    def _span(self, x: float, half: float, origin: float, n: int) -> slice:
-        """Indices k with ``|origin + (k + 0.5) cell - x| <= half``, exactly.
-
-        Rounding the division can drop a centre that lies exactly on the edge, or
-        take one just past it; the ends are widened by one cell, then tested with
-        the same arithmetic as the brute-force comparison.
+        Exactly (compiled ``kernels.square``): rounding the division can drop a
+        centre that lies exactly on the edge, or take one just past it, so the
+        ends are widened by one cell, then tested with the arithmetic of the
+        brute-force comparison ``|origin + (k + 0.5) cell - x| <= half``.
         """
-        c = self.cell
-        k0 = max(math.floor((x - half - origin) / c - 0.5), 0)
-        k1 = max(min(math.ceil((x + half - origin) / c - 0.5) + 1, n), k0)
-        while k0 < k1 and abs(origin + (k0 + 0.5) * c - x) > half:
-            k0 += 1
-        while k1 > k0 and abs(origin + (k1 - 0.5) * c - x) > half:
-            k1 -= 1
-        return slice(k0, k1) if k1 > k0 else slice(k1, k1)
+        r0, r1, c0, c1 = _square(
+            float(p[0]), float(p[1]), float(half), self.x0, self.y0, self.cell, self.nx, self.ny
+        )
+        return slice(r0, r1), slice(c0, c1)
 
     def window(self, p: np.ndarray, radius: float) -> tuple[slice, slice, np.ndarray]:
         """Cells whose centre lies within ``radius`` of ``p``: (row slice, col slice, mask)."""
