@@ -378,7 +378,9 @@ class Simulation:
         ``obstacle_k_recognised_at``: first recognition by any agent (s).
         """
         which = self.world.obstacle_cells()
-        filled = np.logical_or.reduce([a.filled for a in self.agents])
+        filled = np.zeros(team.shape, dtype=bool)
+        for a in self.agents:  # in place: no (n, rows, cols) stack for a large team
+            filled |= a.filled
         cfg = self.cfg
         track = self.recorder.track_p
         starts = np.asarray(track[0]).reshape(-1, 2) if track else self.state.p
