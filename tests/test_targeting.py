@@ -168,3 +168,45 @@ def test_the_voronoi_reach_bounds_the_cells_nearer_the_agent():
             inside &= np.hypot(*(centres - q).T) >= d
         cheb = np.abs(centres - p).max(axis=1)
         assert cheb[inside].max() <= reach + 1e-9
+
+
+def _criteria_reference(p, target, neighbours, r_s, cfg):
+    """crossed and too_close as a plain loop over the neighbours, nearest first (stable)."""
+    d_own = float(np.hypot(*(p - target)))
+    order = sorted(neighbours.items(), key=lambda kv: float(np.hypot(*(kv[1].p - p))))
+    close = []
+    for j, rep in order:
+        d_j_own = float(np.hypot(*(rep.p - rep.target)))
+        if cfg.crossed and float(np.hypot(*(rep.p - target))) < d_own:
+            if float(np.hypot(*(p - rep.target))) < d_j_own:
+                return "crossed", j, ()
+        if cfg.too_close and float(np.hypot(*(rep.target - target))) < cfg.too_close_factor * r_s:
+            if d_j_own < d_own:
+                close.append(tuple(rep.target))
+    return ("too_close", None, tuple(close)) if close else (None, None, ())
+
+
+@settings(max_examples=300, deadline=None)
+@given(
+    seed=st.integers(0, 100_000),
+    k=st.integers(0, 9),
+    switches=st.sampled_from([(True, True), (True, False), (False, True)]),
+    grid_points=st.booleans(),
+)
+def test_compiled_neighbour_criteria_are_the_loop(seed, k, switches, grid_points):
+    """Same decision, same neighbour swapped with, same targets avoided in the same order;
+    positions on a 1 m grid make equal distances (ties keep the table's order)."""
+    rng = np.random.default_rng(seed)
+    crossed, too_close = switches
+    cfg = RecalcConfig(in_range=False, known=False, crossed=crossed, too_close=too_close)
+
+    def point():
+        x = rng.uniform(-20.0, 20.0, 2)
+        return np.round(x) if grid_points else x
+
+    p, target = point(), point()
+    ids = rng.permutation(50)[:k].tolist()
+    neighbours = {j: Report(0.0, point(), point()) for j in ids}
+    d = check(p, target, 0, 0.0, neighbours, 10.0, cfg)
+    got = (d.reason, d.swap_with, tuple(tuple(t) for t in d.exclude))
+    assert got == _criteria_reference(p, target, neighbours, 10.0, cfg)

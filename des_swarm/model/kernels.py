@@ -753,3 +753,35 @@ def square(px, py, half, x0, y0, cell, nx, ny):
     r0, r1 = _span(py, half, y0, cell, ny)
     c0, c1 = _span(px, half, x0, cell, nx)
     return r0, r1, c0, c1
+
+
+# -- recalculation criteria ----------------------------------------------------------------------
+@njit(cache=True)
+def neighbour_criteria(p, target, d_own, q, qt, crossed, too_close, radius):
+    """The crossed and too-close criteria over the neighbours, nearest first.
+
+    ``q`` and ``qt``: the neighbours' reported positions and targets, (k, 2), in
+    the order of the agent's table (a stable sort by distance keeps that order
+    among equals). Returns (index of the first neighbour whose paths cross, or
+    -1; indices, nearest first, of those whose target is within ``radius`` of
+    the agent's and who are closer to theirs), as ``targeting.check``'s loop.
+    """
+    n = q.shape[0]
+    d = np.empty(n)
+    for k in range(n):
+        d[k] = math.hypot(q[k, 0] - p[0], q[k, 1] - p[1])
+    order = np.argsort(d, kind="mergesort")
+    close = np.empty(n, dtype=np.int64)
+    nc = 0
+    for k in order:
+        d_j_own = math.hypot(q[k, 0] - qt[k, 0], q[k, 1] - qt[k, 1])
+        if crossed:
+            mine_from_j = math.hypot(q[k, 0] - target[0], q[k, 1] - target[1])
+            theirs_from_me = math.hypot(p[0] - qt[k, 0], p[1] - qt[k, 1])
+            if mine_from_j < d_own and theirs_from_me < d_j_own:
+                return k, close[:0]
+        if too_close and math.hypot(qt[k, 0] - target[0], qt[k, 1] - target[1]) < radius:
+            if d_j_own < d_own:
+                close[nc] = k
+                nc += 1
+    return -1, close[:nc]

@@ -14,7 +14,7 @@ import numpy as np
 
 from ..config import RecalcConfig, TargetingConfig
 from .infomap import UNIDENTIFIED
-from .kernels import best_cell
+from .kernels import best_cell, neighbour_criteria
 from .world import Grid
 
 _NONE = np.empty((0, 2))  # no excluded points
@@ -238,19 +238,19 @@ def check(
         return Decision(KNOWN)
     if cfg.period > 0 and since_choice >= cfg.period:
         return Decision(PERIODIC)
+    if not neighbours or not (cfg.crossed or cfg.too_close):
+        return Decision(None)
     # Nearest neighbours first: an order that does not depend on the agents' labels.
-    order = sorted(neighbours.items(), key=lambda kv: float(np.hypot(*(kv[1].p - p))))
-    close = []
-    for j, rep in order:
-        d_j_own = float(np.hypot(*(rep.p - rep.target)))
-        if cfg.crossed:
-            mine_from_j = float(np.hypot(*(rep.p - target)))
-            theirs_from_me = float(np.hypot(*(p - rep.target)))
-            if mine_from_j < d_own and theirs_from_me < d_j_own:
-                return Decision(CROSSED, swap_with=j)
-        if cfg.too_close and float(np.hypot(*(rep.target - target))) < cfg.too_close_factor * r_s:
-            if d_j_own < d_own:
-                close.append(rep.target)
-    if close:
-        return Decision(TOO_CLOSE, exclude=tuple(close))
+    ids = list(neighbours)
+    reps = list(neighbours.values())
+    swap, close = neighbour_criteria(
+        np.asarray(p, dtype=np.float64), np.asarray(target, dtype=np.float64), d_own,
+        np.array([r.p for r in reps], dtype=np.float64),
+        np.array([r.target for r in reps], dtype=np.float64),
+        cfg.crossed, cfg.too_close, cfg.too_close_factor * r_s,
+    )  # fmt: skip
+    if swap >= 0:
+        return Decision(CROSSED, swap_with=ids[swap])
+    if len(close):
+        return Decision(TOO_CLOSE, exclude=tuple(reps[k].target for k in close.tolist()))
     return Decision(None)
