@@ -678,6 +678,7 @@ class BoundaryStore:
         self._points: dict[int, list[tuple[float, float]]] = {}
         self.fresh: dict[int, list[tuple[float, float]]] = {}
         self.version: dict[int, int] = {}  # grows whenever points of that obstacle are added
+        self._arrays: dict[int, tuple[int, np.ndarray]] = {}  # points(k), by version
 
     def add(self, k: int, points: np.ndarray, relay: bool = True) -> int:
         """Store the points of obstacle ``k`` not yet on the lattice; returns how many.
@@ -701,8 +702,15 @@ class BoundaryStore:
         return added
 
     def points(self, k: int) -> np.ndarray:
-        """All stored points of obstacle ``k``, shape (n, 2)."""
-        return np.array(self._points.get(k, []), dtype=float).reshape(-1, 2)
+        """All stored points of obstacle ``k``, shape (n, 2) (read-only; built once a version)."""
+        version = self.version.get(k, 0)
+        cached = self._arrays.get(k)
+        if cached is not None and cached[0] == version:
+            return cached[1]
+        pts = np.array(self._points.get(k, []), dtype=float).reshape(-1, 2)
+        pts.flags.writeable = False
+        self._arrays[k] = (version, pts)
+        return pts
 
     def take_fresh(self) -> dict[int, np.ndarray]:
         """The points added since the last call, by obstacle; then forget them as fresh."""
