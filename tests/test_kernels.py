@@ -198,3 +198,48 @@ def test_merge_with_a_view_is_merge_then_join_into():
         np.testing.assert_array_equal(v1, v2)
         for name in ("row_change", "col_change", "tile_change"):
             np.testing.assert_array_equal(getattr(one, name), getattr(two, name))
+
+
+def _sides_reference(points, hull, e, length):
+    """The array formulas the hull kernels replace: each point's signed depth inside each side's
+    line, and its position along the side."""
+    rel = points[:, None, :] - hull[None, :, :]
+    inside = (e[None, :, 0] * rel[..., 1] - e[None, :, 1] * rel[..., 0]) / length[None, :]
+    along = (rel * e[None, :, :]).sum(axis=2) / length[None, :]
+    return inside, along
+
+
+@pytest.mark.parametrize("kind", ["arc", "polygon", "cloud"])
+def test_hull_depth_and_gaps_match_the_array_formulas(kind):
+    from des_swarm.model.recognition import _hull_sides
+
+    rng = np.random.default_rng(13)
+    for _ in range(200):
+        n = int(rng.integers(3, 150))
+        if kind == "arc":
+            a = np.sort(rng.uniform(0, 2 * np.pi * rng.uniform(0.3, 1.0), n))
+            pts = 8 * np.c_[np.cos(a), np.sin(a)] + rng.normal(0, 0.05, (n, 2))
+        elif kind == "polygon":
+            ang = np.sort(rng.uniform(0, 2 * np.pi, 5))
+            v = 10 * np.c_[np.cos(ang), np.sin(ang)]
+            k, u = rng.integers(0, 5, n), rng.random((n, 1))
+            pts = v[k] + u * (v[(k + 1) % 5] - v[k])
+        else:
+            pts = rng.normal(size=(n, 2)) * 5
+        sides = _hull_sides(pts)
+        if sides is None:
+            continue
+        hull, e, length = sides
+        inside, along = _sides_reference(pts, hull, e, length)
+        assert kernels.hull_depth(pts, hull, e, length) == inside.min(axis=1).max()
+        tol, gap = 0.3, 2.0
+        want = []
+        for j in range(len(hull)):
+            on = np.abs(inside[:, j]) <= tol
+            t = np.sort(np.r_[0.0, length[j], np.clip(along[on, j], 0.0, length[j])])
+            want.extend(
+                hull[j] + e[j] * (t[g] + 0.5 * (t[g + 1] - t[g])) / length[j]
+                for g in np.flatnonzero(np.diff(t) > gap)
+            )
+        got = kernels.hull_gaps(pts, hull, e, length, tol, gap)
+        np.testing.assert_array_equal(got, np.array(want).reshape(-1, 2))

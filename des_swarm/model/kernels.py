@@ -785,3 +785,63 @@ def neighbour_criteria(p, target, d_own, q, qt, crossed, too_close, radius):
                 close[nc] = k
                 nc += 1
     return -1, close[:nc]
+
+
+# -- recognition geometry ------------------------------------------------------------------------
+@njit(cache=True)
+def _inside(points, i, hull, e, length, j):
+    """Signed distance of point i inside side j's line (CCW hull: inside is left)."""
+    r0 = points[i, 0] - hull[j, 0]
+    r1 = points[i, 1] - hull[j, 1]
+    return (e[j, 0] * r1 - e[j, 1] * r0) / length[j]
+
+
+@njit(cache=True)
+def hull_depth(points, hull, e, length):
+    """How far the deepest point lies inside the hull: max over points of min over sides."""
+    depth = -np.inf
+    for i in range(points.shape[0]):
+        least = np.inf
+        for j in range(hull.shape[0]):
+            least = min(least, _inside(points, i, hull, e, length, j))
+        depth = max(depth, least)
+    return depth
+
+
+@njit(cache=True)
+def hull_gaps(points, hull, e, length, tol, max_gap):
+    """Midpoints of the stretches longer than ``max_gap`` of each hull side without a point.
+
+    A side's points are those within ``tol`` of its line, placed along it
+    (clipped to the side) with its two ends; in side order, then along each
+    side, as ``recognition.convex_evidence`` visits them.
+    """
+    n, h = points.shape[0], hull.shape[0]
+    mids = np.empty((0, 2))
+    out = []
+    for j in range(h):
+        t = np.empty(n + 2)
+        t[0] = 0.0
+        t[1] = length[j]
+        m = 2
+        for i in range(n):
+            if abs(_inside(points, i, hull, e, length, j)) <= tol:
+                r0 = points[i, 0] - hull[j, 0]
+                r1 = points[i, 1] - hull[j, 1]
+                a = (r0 * e[j, 0] + r1 * e[j, 1]) / length[j]
+                t[m] = min(max(a, 0.0), length[j])
+                m += 1
+        t = np.sort(t[:m])
+        for g in range(m - 1):
+            gap = t[g + 1] - t[g]
+            if gap > max_gap:
+                s = t[g] + 0.5 * gap
+                out.append(
+                    (hull[j, 0] + e[j, 0] * s / length[j], hull[j, 1] + e[j, 1] * s / length[j])
+                )
+    if len(out):
+        mids = np.empty((len(out), 2))
+        for k in range(len(out)):
+            mids[k, 0] = out[k][0]
+            mids[k, 1] = out[k][1]
+    return mids

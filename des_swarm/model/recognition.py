@@ -43,7 +43,7 @@ import numpy as np
 
 from ..config import CORNER_MIN_TURN_DEG
 from ..config import RecognitionConfig as _RC
-from .kernels import hull_chain
+from .kernels import hull_chain, hull_depth, hull_gaps
 
 __all__ = [
     "BoundaryStore",
@@ -725,11 +725,12 @@ class BoundaryStore:
 
 
 def _hull_sides(points: np.ndarray):
-    """The convex hull's vertices, sides, their lengths, and each point relative to them.
+    """The convex hull's vertices, its sides and their lengths (zero-length sides dropped).
 
-    Returns ``(hull, e, length, rel, inside)``: ``inside[i, j]`` is the signed
-    distance of point i inside side j's line (CCW hull: inside is left); or
-    None when the hull has no inside (fewer than 3 vertices).
+    Returns ``(hull, e, length)``, or None when the hull has no inside (fewer
+    than 3 vertices). The signed distance of a point inside side j's line (CCW
+    hull: inside is left) is ``(e_j x (point - hull_j)) / length_j``
+    (:func:`des_swarm.model.kernels.hull_depth`, :func:`~des_swarm.model.kernels.hull_gaps`).
     """
     hull = _convex_hull(points)
     if len(hull) < 3:
@@ -737,10 +738,7 @@ def _hull_sides(points: np.ndarray):
     e = np.roll(hull, -1, axis=0) - hull
     length = np.hypot(e[:, 0], e[:, 1])
     keep = length > 0
-    hull, e, length = hull[keep], e[keep], length[keep]
-    rel = points[:, None, :] - hull[None, :, :]
-    inside = (e[None, :, 0] * rel[..., 1] - e[None, :, 1] * rel[..., 0]) / length[None, :]
-    return hull, e, length, rel, inside
+    return hull[keep], e[keep], length[keep]
 
 
 def shows_concave(points: np.ndarray, concave_tol: float) -> bool:
@@ -751,7 +749,7 @@ def shows_concave(points: np.ndarray, concave_tol: float) -> bool:
     straight side traced) have no inside and show nothing.
     """
     sides = _hull_sides(points)
-    return sides is not None and float(sides[4].min(axis=1).max()) > concave_tol
+    return sides is not None and hull_depth(_f64(points), *sides) > concave_tol
 
 
 def convex_evidence(
@@ -778,21 +776,19 @@ def convex_evidence(
     sides = _hull_sides(points)
     if sides is None:
         return False
-    hull, e, length, rel, inside = sides
-    if float(inside.min(axis=1).max()) > concave_tol:
+    pts = _f64(points)
+    if hull_depth(pts, *sides) > concave_tol:
         return False
     if not np.isfinite(max_gap):
         return True
-    along = (rel * e[None, :, :]).sum(axis=2) / length[None, :]
-    for j in range(len(hull)):
-        on = np.abs(inside[:, j]) <= concave_tol
-        t = np.sort(np.concatenate([[0.0, length[j]], np.clip(along[on, j], 0.0, length[j])]))
-        gaps = np.diff(t)
-        for g in np.flatnonzero(gaps > max_gap):
-            mid = hull[j] + e[j] * (t[g] + 0.5 * gaps[g]) / length[j]
-            if not _faced(mid, blockers, block_dist, bounds):
-                return False
+    for mid in hull_gaps(pts, *sides, float(concave_tol), float(max_gap)):
+        if not _faced(mid, blockers, block_dist, bounds):
+            return False
     return True
+
+
+def _f64(points: np.ndarray) -> np.ndarray:
+    return np.ascontiguousarray(points, dtype=np.float64).reshape(-1, 2)
 
 
 JUMP_TOL = 1e-3
