@@ -70,14 +70,14 @@ class Params:
     lap_release: bool = False  # report "lap" after a full turn round one obstacle
 
 
-def _angle(a: np.ndarray, b: np.ndarray) -> float:
-    """Signed angle from vector ``a`` to vector ``b`` (radians, in (-pi, pi])."""
-    return math.atan2(a[0] * b[1] - a[1] * b[0], a[0] * b[0] + a[1] * b[1])
+def _angle(ax: float, ay: float, bx: float, by: float) -> float:
+    """Signed angle from vector a to vector b (radians, in (-pi, pi])."""
+    return math.atan2(ax * by - ay * bx, ax * bx + ay * by)
 
 
-def _rotate(x: np.ndarray, angle: float) -> np.ndarray:
+def _rotate(x: float, y: float, angle: float) -> tuple[float, float]:
     c, s = math.cos(angle), math.sin(angle)
-    return np.array([c * x[0] - s * x[1], s * x[0] + c * x[1]])
+    return c * x - s * y, s * x + c * y
 
 
 def rotation_angle(alpha: float, beta: float, sense: int) -> float:
@@ -87,7 +87,9 @@ def rotation_angle(alpha: float, beta: float, sense: int) -> float:
 
 def follow_target(p: np.ndarray, target: np.ndarray, gamma: float) -> np.ndarray:
     """Temporary target of surface following, eq. (20): the target vector rotated by gamma."""
-    return p + _rotate(target - p, gamma)
+    px, py = float(p[0]), float(p[1])
+    rx, ry = _rotate(float(target[0]) - px, float(target[1]) - py, gamma)
+    return np.array([px + rx, py + ry])
 
 
 def round_target(
@@ -98,10 +100,13 @@ def round_target(
     ``p_e + d_tan R(+-delta) n_ie`` with ``n_ie`` the unit vector from p_e to the agent;
     the rotation turns with the sense of the circumnavigation.
     """
-    n_ie = p - p_e
-    norm = math.hypot(n_ie[0], n_ie[1])
-    n_ie = n_ie / norm if norm > 1e-12 else n_ie
-    return p_e + d_tan * _rotate(n_ie, delta if sense > 0 else -delta)
+    ex, ey = float(p_e[0]), float(p_e[1])
+    nx, ny = float(p[0]) - ex, float(p[1]) - ey
+    norm = math.hypot(nx, ny)
+    if norm > 1e-12:
+        nx, ny = nx / norm, ny / norm
+    rx, ry = _rotate(nx, ny, delta if sense > 0 else -delta)
+    return np.array([ex + d_tan * rx, ey + d_tan * ry])
 
 
 class Circumnavigator:
@@ -117,7 +122,7 @@ class Circumnavigator:
         self._senses: dict[int | None, int] = {}  # turning sense used round each obstacle
         self._slow_since: float | None = None
         self._turned = 0.0  # heading rotation (rad) round the current obstacle
-        self._heading: np.ndarray | None = None
+        self._heading: tuple[float, float] | None = None  # bearing from the obstacle
         self._last_ob: int | None = None
         # Set by the agent before each step: its map shows an occupied cell on the straight
         # line to the target, so eq. (23) must not fire (``circumnavigation.leave_clear``).
@@ -149,17 +154,18 @@ class Circumnavigator:
             or ``None``.
         """
         prm = self.params
-        to_target = target - p
+        px, py = float(p[0]), float(p[1])
+        tx, ty = float(target[0]) - px, float(target[1]) - py  # to the target
         speed = math.hypot(v[0], v[1])
-        heading = v if speed > 1e-9 else to_target
-        if math.hypot(to_target[0], to_target[1]) < 1e-9:
+        hx, hy = (float(v[0]), float(v[1])) if speed > 1e-9 else (tx, ty)  # the heading
+        if math.hypot(tx, ty) < 1e-9:
             heading_alpha = 0.0
         else:
-            heading_alpha = _angle(heading, to_target)
+            heading_alpha = _angle(hx, hy, tx, ty)
         near = point is not None and distance < prm.d_tan
         event = None
         if near:
-            beta = _angle(heading, point - p)
+            beta = _angle(hx, hy, float(point[0]) - px, float(point[1]) - py)
             if self.mode == TRACK or obstacle != self.obstacle:
                 event = "start" if self.mode == TRACK else "follow"
                 sense = 1 if beta >= 0 else -1
@@ -182,7 +188,7 @@ class Circumnavigator:
                 self.mode = TRACK
                 event = "leave"
                 self.p_tt = None
-            elif math.hypot(*(self.p_tt - p)) < prm.reach:
+            elif math.hypot(self.p_tt[0] - px, self.p_tt[1] - py) < prm.reach:
                 self.p_tt = round_target(p, self.p_e, prm.d_tan, prm.delta, self.sense)
         if self._stalled(speed, now):
             self.sense = -self.sense
@@ -212,13 +218,13 @@ class Circumnavigator:
         ref = point if point is not None and self.mode == FOLLOW else self.p_e
         if ref is None:
             return False
-        n = p - ref
-        norm = math.hypot(n[0], n[1])
+        nx, ny = float(p[0]) - float(ref[0]), float(p[1]) - float(ref[1])
+        norm = math.hypot(nx, ny)
         if norm > 1e-9:
-            n = n / norm
+            nx, ny = nx / norm, ny / norm
             if self._heading is not None:
-                self._turned += _angle(self._heading, n)
-            self._heading = n
+                self._turned += _angle(*self._heading, nx, ny)
+            self._heading = (nx, ny)
         if abs(self._turned) >= 2 * math.pi:
             self._turned, self._heading = 0.0, None
             return True
