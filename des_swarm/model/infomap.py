@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .kernels import delta_tiles, delta_window, join_window, merge_window, touch_hits
+from .kernels import delta_tiles, delta_window, merge_window, touch_hits
 from .kernels import sense_disc as _sense_disc
 from .world import Grid
 
@@ -46,6 +46,7 @@ def join_all(maps: list[np.ndarray]) -> np.ndarray:
 
 
 _NO_VIEW = np.zeros((0, 0), dtype=np.uint8)
+_NO_TILES = np.zeros((0, 0), dtype=np.int64)
 
 
 def join_into(m: np.ndarray, region: np.ndarray, rows: slice, cols: slice) -> None:
@@ -53,7 +54,10 @@ def join_into(m: np.ndarray, region: np.ndarray, rows: slice, cols: slice) -> No
     r0, c0 = _corner(m.shape, region.shape, rows, cols)
     hit_r = np.zeros(region.shape[0], dtype=np.bool_)
     hit_c = np.zeros(region.shape[1], dtype=np.bool_)
-    join_window(rank(m), rank(np.ascontiguousarray(region)), r0, c0, hit_r, hit_c)
+    merge_window(
+        rank(m), _NO_VIEW, rank(np.ascontiguousarray(region)), r0, c0, hit_r, hit_c,
+        _NO_TILES, 0, 1,
+    )  # fmt: skip
 
 
 def _corner(shape: tuple[int, ...], region: tuple[int, ...], rows: slice, cols: slice):

@@ -20,7 +20,7 @@ Small teams (:data:`BRUTE_FORCE`) use the plain double loop.
 The agent kernels are the inner loops of :func:`des_swarm.model.targeting.select`
 (:func:`best_cell`, against the array ``targeting._best``) and of
 :class:`des_swarm.model.infomap.InformationMap` (:func:`sense_disc`,
-:func:`delta_window`, :func:`delta_tiles`, :func:`join_window`); they give
+:func:`delta_window`, :func:`delta_tiles`, :func:`merge_window`); they give
 the same cells, in the same order, as the array code they replace.
 """
 
@@ -536,34 +536,18 @@ def delta_window(mine, view, r0, r1, c0, c1, tell_all):
 
 
 @njit(cache=True)
-def join_window(m, region, r0, c0, rows_hit, cols_hit):
+def merge_window(m, view, region, r0, c0, rows_hit, cols_hit, tile_change, count, tile):
     """Join ``region`` into ``m`` at (r0, c0), in place; returns the number of cells changed.
 
     ``rows_hit`` and ``cols_hit`` (zeroed by the caller, one flag per row and
-    column of the region) mark the rows and columns that changed.
-    """
-    n = 0
-    for r in range(region.shape[0]):
-        for c in range(region.shape[1]):
-            x = region[r, c]
-            if x > m[r0 + r, c0 + c]:
-                m[r0 + r, c0 + c] = x
-                rows_hit[r] = True
-                cols_hit[c] = True
-                n += 1
-    return n
-
-
-@njit(cache=True)
-def merge_window(m, view, region, r0, c0, rows_hit, cols_hit, tile_change, count, tile):
-    """:func:`join_window` of ``region`` into ``m``, recording the tiles it changed.
-
-    Each changed cell's tile gets change count ``count`` in ``tile_change``
-    (only those: a region spanning two distant patches marks no tile between
-    them). With ``view`` of ``m``'s shape (not ``(0, 0)``), the region is also
-    joined into ``view``, in the same pass.
+    column of the region) mark the rows and columns that changed, and each
+    changed cell's tile gets change count ``count`` in ``tile_change`` (only
+    those: a region spanning two distant patches marks no tile between them;
+    a ``(0, 0)`` array: no tiles kept). With ``view`` of ``m``'s shape (not
+    ``(0, 0)``), the region is also joined into ``view``, in the same pass.
     """
     both = view.shape[0] > 0
+    tiles = tile_change.shape[0] > 0
     n = 0
     for r in range(region.shape[0]):
         for c in range(region.shape[1]):
@@ -572,7 +556,8 @@ def merge_window(m, view, region, r0, c0, rows_hit, cols_hit, tile_change, count
                 m[r0 + r, c0 + c] = x
                 rows_hit[r] = True
                 cols_hit[c] = True
-                tile_change[(r0 + r) // tile, (c0 + c) // tile] = count
+                if tiles:
+                    tile_change[(r0 + r) // tile, (c0 + c) // tile] = count
                 n += 1
             if both and x > view[r0 + r, c0 + c]:
                 view[r0 + r, c0 + c] = x
