@@ -690,6 +690,19 @@ def hull_chain(pts):
 
 
 @njit(cache=True)
+def _mark_hits(change, count, first, hit):
+    """Set ``change[first + i] = count`` where ``hit[i]``; returns the first and last index."""
+    lo, hi = -1, -1
+    for i in range(hit.shape[0]):
+        if hit[i]:
+            change[first + i] = count
+            if lo < 0:
+                lo = first + i
+            hi = first + i
+    return lo, hi
+
+
+@njit(cache=True)
 def touch_hits(row_change, col_change, tile_change, count, r0, rows_hit, c0, cols_hit, tile, box):
     """Record change ``count`` of the rows and columns flagged in ``rows_hit``/``cols_hit``.
 
@@ -698,20 +711,8 @@ def touch_hits(row_change, col_change, tile_change, count, r0, rows_hit, c0, col
     change counts, and with ``box`` those of the tiles of their bounding box
     (without, the caller recorded the tiles itself).
     """
-    lo_r, hi_r = -1, -1
-    for i in range(rows_hit.shape[0]):
-        if rows_hit[i]:
-            row_change[r0 + i] = count
-            if lo_r < 0:
-                lo_r = r0 + i
-            hi_r = r0 + i
-    lo_c, hi_c = -1, -1
-    for i in range(cols_hit.shape[0]):
-        if cols_hit[i]:
-            col_change[c0 + i] = count
-            if lo_c < 0:
-                lo_c = c0 + i
-            hi_c = c0 + i
+    lo_r, hi_r = _mark_hits(row_change, count, r0, rows_hit)
+    lo_c, hi_c = _mark_hits(col_change, count, c0, cols_hit)
     if box:
         for a in range(lo_r // tile, hi_r // tile + 1):
             for b in range(lo_c // tile, hi_c // tile + 1):
