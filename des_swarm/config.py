@@ -435,6 +435,18 @@ class RecognitionConfig(_Section):
         "is not convex (the closest point of a convex set is non-expansive): no convex "
         "fill for it; false: the paper",
     )
+    enclosure_fill: bool = _f(
+        True,
+        "an obstacle shown not convex or irregular: fill what its pooled boundary points "
+        "(joined up to enclosure_max_gap) and its concave-corner chords enclose; false: left "
+        "unidentified",
+    )
+    enclosure_max_gap: float = _f(
+        2.0,
+        "enclosure_fill: pooled boundary points of one obstacle at most this far apart (m) are "
+        "joined (below the narrowest notch)",
+        *_pos,
+    )
     share_boundary: bool = _f(
         True,
         "broadcast sensed boundary points ('boundary' messages) so agents pool one "
@@ -1170,6 +1182,7 @@ EXTENSIONS_OFF: dict[str, Any] = {
     "recognition.arc_fit": False,
     "recognition.share_boundary": False,
     "recognition.jump_test": False,
+    "recognition.enclosure_fill": False,
     "recognition.edge_max_gap": math.inf,
     "recalc.progress_timeout": 0,
     "recalc.stuck_window": 0,

@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import numpy as np
 from scipy import ndimage
+from scipy.spatial import cKDTree
 
 from .infomap import OCCUPIED, UNIDENTIFIED
 from .world import Grid
@@ -91,14 +92,34 @@ def trace_cells(points: np.ndarray, grid: Grid, max_gap: float) -> np.ndarray:
     Returns:
         Bool mask (grid shape) of the cells holding the points or a joined segment.
     """
-    out = np.zeros(grid.shape, dtype=bool)
     pts = np.asarray(points, dtype=float).reshape(-1, 2)
     if len(pts) == 0:
-        return out
+        return np.zeros(grid.shape, dtype=bool)
     a, b = pts[:-1], pts[1:]
+    keep = np.hypot(*(b - a).T) <= max_gap
+    return segment_cells(pts, a[keep], b[keep], grid)
+
+
+def segment_cells(points: np.ndarray, a: np.ndarray, b: np.ndarray, grid: Grid) -> np.ndarray:
+    """Cells holding ``points`` or crossed by the segments ``a[j]``-``b[j]``.
+
+    Each segment is sampled every quarter cell, so consecutive samples fall
+    in 8-adjacent cells and a segment's cells are 8-connected.
+
+    Args:
+        points: Points whose cells are included, shape (k, 2).
+        a: Segment starts, shape (s, 2).
+        b: Segment ends, shape (s, 2).
+        grid: The map's grid.
+
+    Returns:
+        Bool mask (grid shape).
+    """
+    out = np.zeros(grid.shape, dtype=bool)
+    pts = np.asarray(points, dtype=float).reshape(-1, 2)
+    a = np.asarray(a, dtype=float).reshape(-1, 2)
+    b = np.asarray(b, dtype=float).reshape(-1, 2)
     length = np.hypot(*(b - a).T)
-    keep = length <= max_gap
-    a, b, length = a[keep], b[keep], length[keep]
     k = np.ceil(length / (0.25 * grid.cell)).astype(np.intp) + 1  # samples per segment
     seg = np.repeat(np.arange(len(a)), k)
     first = np.cumsum(k) - k
@@ -110,6 +131,98 @@ def trace_cells(points: np.ndarray, grid: Grid, max_gap: float) -> np.ndarray:
         & (samples[:, 1] >= grid.y0)
         & (samples[:, 1] < grid.y0 + grid.ny * grid.cell)
     )
-    rows, cols = grid.cell_of(samples[inside])
-    out[rows, cols] = True
+    if inside.any():
+        rows, cols = grid.cell_of(samples[inside])
+        out[rows, cols] = True
+    return out
+
+
+def proximity_cells(points: np.ndarray, grid: Grid, max_gap: float) -> np.ndarray:
+    """Cells of unordered boundary points, every two of them at most ``max_gap`` apart joined.
+
+    Pooled boundary points (:class:`des_swarm.model.recognition.BoundaryStore`,
+    own and received) carry no order along the boundary. Joining every pair
+    closer than ``max_gap`` needs none: along a densely sampled stretch it
+    joins neighbours, as :func:`trace_cells` would; across the boundary it
+    joins only parts less than ``max_gap`` apart, which a ``max_gap`` below
+    the narrowest notch never does. Pairs from a k-d tree
+    (``scipy.spatial.cKDTree.query_pairs``).
+    """
+    pts = np.asarray(points, dtype=float).reshape(-1, 2)
+    if len(pts) < 2:
+        return segment_cells(pts, pts[:0], pts[:0], grid)
+    pairs = cKDTree(pts).query_pairs(max_gap, output_type="ndarray")
+    return segment_cells(pts, pts[pairs[:, 0]], pts[pairs[:, 1]], grid)
+
+
+def corner_chord(
+    p: np.ndarray, q: np.ndarray, r_s: float, tol: float = 1e-6
+) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+    """The chord of a jump of the closest point at a concave corner, or None (a mouth).
+
+    Four consecutive samples of one agent and one obstacle, agent positions
+    ``p[0..3]`` and closest points ``q[0..3]``, the closest point jumping
+    between samples 1 and 2 (docs/design.md, "Circumnavigation round concave
+    corners and bays", step 1). It is a **concave corner** when:
+
+    - before the jump, q[0] and q[1] are feet on one straight side: the same
+      normal ``(p - q) / |p - q|`` and ``q[1] - q[0]`` perpendicular to it, so
+      the side's line is known; the same after the jump for q[2], q[3];
+    - each of q[1], q[2] lies on the free side of the other's line (the sides
+      turn towards the free space: a reflex corner of the obstacle);
+    - the closest point moved towards the corner C, the two lines'
+      intersection, before the jump and away from it after;
+    - the kite p[2], q[1], C, q[2] lies within ``r_s`` of p[2], so every
+      cell of the pocket between the chord and C was sensed (identified,
+      never filled).
+
+    A jump off a vertex (the closest point fixed while the agent goes round
+    it: the mouth of a bay or a notch) fails the first test, and its chord is
+    never joined. The test cannot tell a corner from a notch whose far wall
+    stands exactly in line with the near side's line beyond a mouth narrower
+    than the following distance (docs/design.md).
+
+    Returns:
+        (q[1], q[2], C) or None.
+    """
+    p = np.asarray(p, dtype=float)
+    q = np.asarray(q, dtype=float)
+    n = p - q
+    d = np.hypot(n[:, 0], n[:, 1])
+    if d.min() <= tol:
+        return None
+    n = n / d[:, None]
+    for i, j in ((0, 1), (2, 3)):  # one straight side before, one after
+        step = q[j] - q[i]
+        if float(np.hypot(*step)) <= tol or float(n[i] @ n[j]) < 1.0 - 1e-9:
+            return None
+        if abs(float(step @ n[j])) > tol:
+            return None
+    a, b = q[1], q[2]
+    if float((b - a) @ n[1]) <= tol or float((a - b) @ n[2]) <= tol:
+        return None  # not turning towards the free side
+    t1 = np.array([-n[1][1], n[1][0]])
+    t2 = np.array([-n[2][1], n[2][0]])
+    det = t1[0] * t2[1] - t1[1] * t2[0]
+    if abs(det) <= tol:
+        return None
+    s = ((b[0] - a[0]) * t2[1] - (b[1] - a[1]) * t2[0]) / det
+    c = a + s * t1
+    if float((c - a) @ (q[1] - q[0])) <= 0.0 or float((b - c) @ (q[3] - q[2])) <= 0.0:
+        return None  # moving towards C before the jump, away from it after
+    if max(float(np.hypot(*(x - p[2]))) for x in (a, b, c)) >= r_s:
+        return None  # part of the pocket beyond sensing range
+    return a.copy(), b.copy(), c
+
+
+def window_fill(m: np.ndarray, barrier: np.ndarray, rows: slice, cols: slice) -> np.ndarray:
+    """:func:`enclosure_fill` of one obstacle's barrier alone, inside a window of the map.
+
+    The window's border counts as the outside, so the window must hold the
+    whole barrier with a margin of a cell; only the barrier (not every
+    occupied cell of the map) closes loops, so no loop is closed between two
+    obstacles. Returns a grid-shape mask.
+    """
+    out = np.zeros(m.shape, dtype=bool)
+    out[rows, cols] = enclosed(barrier[rows, cols]) & (m[rows, cols] == UNIDENTIFIED)
     return out

@@ -62,6 +62,7 @@ from ..comm.messages import (
 from ..model import targeting
 from ..model.circumnavigation import ROUND, TRACK, Circumnavigator
 from ..model.circumnavigation import Params as NavParams
+from ..model.enclosure import corner_chord, proximity_cells, window_fill
 from ..model.infomap import OCCUPIED, UNIDENTIFIED, InformationMap, join_into
 from ..model.recognition import (
     BoundaryStore,
@@ -80,6 +81,14 @@ from ..model.recognition import (
     shows_concave,
 )
 from ..model.world import WALL
+
+CHORD_ID = 0x4000
+"""Boundary messages for obstacle ``k + CHORD_ID`` carry points sampled along the
+concave-corner chords of obstacle k (:meth:`Agent.corner_chords`), not boundary points;
+the obstacle id of the message format is 16 bits, so ids stay below this."""
+
+CHORD_STEP = 0.5
+"""m: spacing of the points sampled along a concave-corner chord (below enclosure_max_gap)."""
 
 if TYPE_CHECKING:
     from ..comm.radio import Channel
@@ -196,7 +205,15 @@ class Agent:
         # Pooled boundary points (hull fill, arc fit, boundary messages), and what was
         # last evaluated of each obstacle.
         self.boundary = BoundaryStore(rc.boundary_spacing)
-        self._pooled = rc.enabled and (rc.hull_fill or rc.arc_fit or rc.share_boundary)
+        self._pooled = rc.enabled and (
+            rc.hull_fill or rc.arc_fit or rc.share_boundary or rc.enclosure_fill
+        )
+        # Enclosure fill (docs/design.md): points along concave-corner chords, own and
+        # received; each obstacle's last samples (tick, p, q); what was last filled from.
+        self.chords = BoundaryStore(rc.boundary_spacing)
+        self._trail: dict[int, list[tuple[int, np.ndarray, np.ndarray]]] = {}
+        self._enclosed: dict[int, tuple[int, int]] = {}
+        self._enclosure_logged: set[int] = set()
         self._evaluated: dict[int, int] = {}
         self._hull_logged: set[int] = set()
         self._concave: set[int] = set()  # obstacles shown not convex: no hull fill
@@ -287,12 +304,16 @@ class Agent:
             if self.cfg.recognition.enabled:
                 if self.cfg.recognition.jump_test:
                     self.jump_test(points, ids)
+                if self.cfg.recognition.enclosure_fill:
+                    self.corner_chords(points, ids, tick)
                 self.recognise(points, ids)
             if self._pooled:
                 for k in np.unique(ids).tolist():
                     self.boundary.add(int(k), points[ids == k])
                 if tick % pool_every == 0:
                     self.pool_fill()
+                    if self.cfg.recognition.enclosure_fill:
+                        self.enclosure_fill()
             tick += 1
             yield at_phase(self.env, DECIDE)
             self.decide()
@@ -376,6 +397,72 @@ class Agent:
                 self._concave.add(k)
                 self._concave_news.add(k)
                 self._event("not_convex", k, "closest point jumped")
+
+    def corner_chords(self, points: np.ndarray, ids: np.ndarray, tick: int) -> None:
+        """Keep the chord of every concave-corner jump of a closest point (not in the paper).
+
+        Each obstacle's last four samples (agent position, closest point) at
+        consecutive sensing ticks go to
+        :func:`des_swarm.model.enclosure.corner_chord` when the closest point
+        jumped between the middle two (it moved farther than the agent,
+        :func:`jump_shows_concave`). The chord of a concave corner is sampled
+        every ``CHORD_STEP`` into :attr:`chords`, shared like boundary points;
+        the chord of a mouth is never kept (``recognition.enclosure_fill``).
+        """
+        p = self.p.copy()
+        r_s = self.cfg.sensing.r_s
+        for k, q in zip(ids.tolist(), points, strict=True):
+            trail = self._trail.setdefault(k, [])
+            if trail and trail[-1][0] != tick - 1:
+                trail.clear()  # out of range in between: the samples are not consecutive
+            trail.append((tick, p, q.copy()))
+            if len(trail) > 4:
+                del trail[0]
+            if len(trail) < 4:
+                continue
+            (_, p1, q1), (_, p2, q2) = trail[1], trail[2]
+            if not jump_shows_concave(p1, q1, p2, q2):
+                continue
+            chord = corner_chord(
+                np.array([s[1] for s in trail]), np.array([s[2] for s in trail]), r_s
+            )
+            if chord is None:
+                continue
+            a, b, _ = chord
+            n = max(2, math.ceil(math.hypot(*(b - a)) / CHORD_STEP) + 1)
+            t = np.linspace(0.0, 1.0, n)[:, None]
+            if self.chords.add(k, a + t * (b - a)):
+                self._event("corner_chord", k, f"{math.hypot(*(b - a)):.2f} m")
+
+    def enclosure_fill(self) -> None:
+        """Fill what the pooled boundary of each non-convex or irregular obstacle encloses.
+
+        Not in the paper (docs/design.md, "Identification with no oracle"). The
+        barrier of obstacle k is its pooled boundary points and its chord points
+        (own and received), every two at most ``recognition.enclosure_max_gap``
+        apart joined (:func:`des_swarm.model.enclosure.proximity_cells`: the
+        pooled points have no order); the fill is the unidentified cells it
+        encloses inside its bounding box (:func:`window_fill`). Re-evaluated
+        when the obstacle's points or chords grew.
+        """
+        rc = self.cfg.recognition
+        grid = self.world.grid
+        for k in sorted((self._concave | self._irregular) & set(self.boundary.obstacles)):
+            key = (self.boundary.version.get(k, 0), self.chords.version.get(k, 0))
+            if self._enclosed.get(k) == key:
+                continue
+            self._enclosed[k] = key
+            pts = np.concatenate([self.boundary.points(k), self.chords.points(k)])
+            if len(pts) < 3:
+                continue
+            barrier = proximity_cells(pts, grid, rc.enclosure_max_gap)
+            r, c = grid.cell_of(pts)
+            rows = slice(max(int(r.min()) - 2, 0), min(int(r.max()) + 3, grid.ny))
+            cols = slice(max(int(c.min()) - 2, 0), min(int(c.max()) + 3, grid.nx))
+            cells = self._mark(window_fill(self.map.m, barrier, rows, cols))
+            if cells and k not in self._enclosure_logged:
+                self._enclosure_logged.add(k)
+                self._event("enclosure_fill", k, f"{cells} cells")
 
     def _fill(self, k: int, shared: bool = False) -> int:
         """Mark the inside of recognised obstacle ``k`` occupied; returns the cells newly marked."""
@@ -715,6 +802,9 @@ class Agent:
                 flag = k in self._concave
                 for payload in encode_boundary(k, pts, self.radio.max_payload, flag):
                     self.radio.send(BOUNDARY, payload)
+            for k, pts in sorted(self.chords.take_fresh().items()):
+                for payload in encode_boundary(k + CHORD_ID, pts, self.radio.max_payload):
+                    self.radio.send(BOUNDARY, payload)
             yield until_next(self.env, period, SEND)
 
     def send_map(self, j: int, now: int, refresh: int | None) -> None:
@@ -776,6 +866,9 @@ class Agent:
                     self._event("shape_received", k, f"from agent {msg.sender}")
             elif msg.kind == BOUNDARY:
                 k, pts, not_convex = decode_boundary(msg.payload)
+                if k >= CHORD_ID:  # points along another agent's concave-corner chords
+                    self.chords.add(k - CHORD_ID, pts, relay=self.cfg.comm.relay)
+                    continue
                 self.boundary.add(k, pts, relay=self.cfg.comm.relay)
                 if not_convex and k not in self._concave:
                     self._concave.add(k)
