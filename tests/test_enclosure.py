@@ -18,7 +18,14 @@ from scipy import ndimage
 
 import des_swarm as ds
 from des_swarm.config import ObstacleSpec, WorldConfig, from_dict
-from des_swarm.model.enclosure import enclosure_fill, enclosure_labels, trace_cells
+from des_swarm.model.enclosure import (
+    corner_chord,
+    enclosure_fill,
+    enclosure_labels,
+    proximity_cells,
+    trace_cells,
+    window_fill,
+)
 from des_swarm.model.infomap import IDENTIFIED, OCCUPIED, UNIDENTIFIED
 from des_swarm.model.reachability import reachable_cells, unreachable_free, unreachable_free_in
 from des_swarm.model.world import World
@@ -263,3 +270,86 @@ def test_a_run_reports_the_unreachable_free_cells_apart():
     assert 0 < s["reachable_coverage"] < 1 and s["reachable_coverage"] > s["coverage"] * 0.99
     open_area = from_dict({"world": {"obstacles": []}, "sim": {"t_max": 1.0}})
     assert ds.run(open_area, seed=0).summary["unreachable_free_cells"] == 0
+
+
+# ----------------------------------------------------------------------------- corners and mouths
+
+
+def corner_samples(d: float = 7.0) -> tuple[np.ndarray, np.ndarray]:
+    """An agent at distance d rounds the concave corner (0, 0) of an L: along y = 0, then x = 0.
+
+    The free wedge is x < 0, y > 0; the closest point jumps from the foot on
+    y = 0 to the foot on x = 0 as the agent crosses the bisector.
+    """
+    p = np.array([(-d - 0.4, d), (-d - 0.1, d), (-d + 0.05, d + 0.1), (-d + 0.05, d + 0.3)])
+    q = np.array([(p[0, 0], 0.0), (p[1, 0], 0.0), (0.0, p[2, 1]), (0.0, p[3, 1])])
+    return p, q
+
+
+def test_a_concave_corner_gives_its_chord_and_corner():
+    p, q = corner_samples()
+    chord = corner_chord(p, q, r_s=10.0)
+    assert chord is not None
+    a, b, c = chord
+    np.testing.assert_allclose(a, q[1])
+    np.testing.assert_allclose(b, q[2])
+    np.testing.assert_allclose(c, (0.0, 0.0), atol=1e-9)
+
+
+def test_a_corner_beyond_sensing_range_gives_no_chord():
+    p, q = corner_samples()
+    assert corner_chord(p, q, r_s=9.5) is None  # the corner is 9.9 m away: pocket not sensed
+
+
+def test_a_mouth_gives_no_chord():
+    """Rounding the U's mouth corner A = (4, 20), the closest point jumps to B = (-4, 20)."""
+    a, b = np.array([4.0, 20.0]), np.array([-4.0, 20.0])
+    p = np.array([(0.3, 26.5), (0.1, 26.5), (-0.1, 26.5), (-0.3, 26.5)])
+    q = np.array([a, a, b, b])  # the closest point stays at a vertex: no side's line is known
+    assert corner_chord(p, q, r_s=10.0) is None
+
+
+def test_the_corner_is_found_either_way_round_and_only_ahead():
+    p, q = corner_samples()
+    back = corner_chord(p[::-1], q[::-1], r_s=10.0)  # the other turning sense
+    assert back is not None
+    np.testing.assert_allclose(back[2], (0.0, 0.0), atol=1e-9)
+    p_away, q_away = p.copy(), q.copy()
+    p_away[[0, 1]], q_away[[0, 1]] = p[[1, 0]], q[[1, 0]]  # away from the corner before the jump
+    assert corner_chord(p_away, q_away, r_s=10.0) is None
+
+
+def test_proximity_joins_neighbours_but_not_a_notch_mouth():
+    w = world_of(U)
+    outline = ((-20.0, -20.0), (20.0, -20.0), (20.0, 20.0), (4.0, 20.0), (-4.0, 20.0),
+               (-20.0, 20.0))  # fmt: skip
+    pts = dense_boundary(outline)
+    pts = pts[~((np.abs(pts[:, 0]) < 4.0) & (pts[:, 1] == 20.0))]
+    rng = np.random.default_rng(1)
+    pts = pts[rng.permutation(len(pts))]  # pooled points have no order
+    barrier = proximity_cells(pts, w.grid, max_gap=2.0)
+    m = np.full(w.grid.shape, UNIDENTIFIED, dtype=np.int8)
+    rows, cols = slice(0, w.grid.ny), slice(0, w.grid.nx)
+    assert not window_fill(m, barrier, rows, cols).any()  # the mouth (8 m) stays open
+    closed = proximity_cells(
+        dense_boundary(U)[rng.permutation(len(dense_boundary(U)))], w.grid, 2.0
+    )
+    fill = window_fill(m, closed, rows, cols)
+    assert not fill[w.truth == 1].any()
+    assert fill.sum() >= 0.9 * ((w.truth == -1) & ~closed).sum()
+
+
+def test_window_fill_leaves_identified_cells_and_other_obstacles_alone():
+    w = world_of(U)
+    closed = proximity_cells(dense_boundary(U), w.grid, 2.0)
+    m = np.full(w.grid.shape, UNIDENTIFIED, dtype=np.int8)
+    m[w.grid.ny // 2, :] = IDENTIFIED  # a row of sensed cells through the U
+    rows, cols = slice(0, w.grid.ny), slice(0, w.grid.nx)
+    fill = window_fill(m, closed, rows, cols)
+    assert fill.any() and not fill[w.grid.ny // 2, :].any()
+    # A ring of occupied cells of the map that is not in the barrier closes nothing.
+    ring = np.zeros(w.grid.shape, dtype=bool)
+    ring[2:8, 2:8] = True
+    ring[3:7, 3:7] = False
+    m2 = np.where(ring, OCCUPIED, UNIDENTIFIED).astype(np.int8)
+    assert not window_fill(m2, np.zeros_like(ring), rows, cols).any()

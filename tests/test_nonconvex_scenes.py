@@ -120,3 +120,34 @@ def test_non_convex_obstacles_are_never_filled_wrongly(family, seed, loss):
     cfg = scenes.config(family, seed).replace({"sim.t_max": 400.0, "radio.loss": loss})
     s = ds.run(cfg, seed=seed).summary
     assert s["fill_false_cells"] == 0
+
+
+def test_the_enclosure_fill_identifies_an_L_and_off_leaves_it_unidentified():
+    """Pooled boundary points and concave-corner chords close the L's loop: the team fills it."""
+    cfg = scenes.config("L", 1).replace({"sim.t_max": 100.0})
+    on = ds.run(cfg, seed=1).summary
+    assert on["fill_false_cells"] == 0
+    assert on["reachable_coverage"] >= 1.0  # both L's filled: 100 % by 100 s
+    off = ds.run(cfg.replace({"recognition.enclosure_fill": False}), seed=1).summary
+    assert off["obstacle_0_known"] < 1.0 and off["obstacle_1_known"] < 1.0  # insides left
+
+
+def test_a_narrow_notch_is_never_filled():
+    """U seed 2: both notches (4.8 and 4.4 m) are narrower than 2 d_o; their cells stay unfilled."""
+    cfg = scenes.config("U", 2).replace({"sim.t_max": 250.0})
+    r = ds.run(cfg, seed=2)
+    team, truth = r.maps["team"], r.maps["truth"]
+    world = World(cfg.world)
+    for ob in cfg.world.obstacles:
+        if ob.kind != "polygon" or len(ob.vertices) != 8:
+            continue
+        v = np.array(ob.vertices)
+        hull = alone(ObstacleSpec(kind="polygon", vertices=tuple(map(tuple, v[[0, 1, 2, 7]]))), 100)
+        notch = (hull.truth == -1) & (world.truth == 1)
+        # Cells a boundary point can fall in are occupied by sensing (Sec. 4.2), not by a fill.
+        xy = np.stack(np.meshgrid(world.grid.xc, world.grid.yc), axis=-1)[notch]
+        notch[notch] = world.clearance(xy) > 0.75
+        assert notch.sum() > 20
+        assert not (team[notch] == -1).any()
+    assert r.summary["fill_false_cells"] == 0
+    assert (team[truth == -1] == -1).mean() > 0  # something was filled
