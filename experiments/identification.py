@@ -14,7 +14,9 @@ the reachable cells within t_max: every cell but the free ones no agent can
 sense), median and max time to it over the completed runs, false cells (filled
 cells whose centre is free, summed), recall (share of obstacle cells marked
 occupied: mean and minimum; and the smallest of any one obstacle), and the
-unreachable free cells. The failed runs are listed with what was left unknown.
+unreachable free cells; known_nonconvex is the share of the non-convex insides known
+(occupied, or identified by sensing within r_s, Sec. 4.2). The failed runs are listed
+with what was left unknown.
 
 Default scenarios: experiments/paper.toml and experiments/scenarios/*.toml. Prints one
 row per scenario and obstacle: kind, how many seeds recognised it, median time of the
@@ -77,6 +79,10 @@ def family_run(job: tuple[str, int, dict]) -> dict:
     shape_convex = [ob.kind == "circle" or _convex(ob.vertices) for ob in which]
     recalls = [s[f"obstacle_{k}_recall"] for k in range(len(which))]
     concave = [x for x, c in zip(recalls, shape_convex, strict=True) if not c and x is not None]
+    knowns = [s[f"obstacle_{k}_known"] for k in range(len(which))]
+    known_concave = [
+        x for x, c in zip(knowns, shape_convex, strict=True) if not c and x is not None
+    ]
     convex = [x for x, c in zip(recalls, shape_convex, strict=True) if c and x is not None]
     left = sorted(
         {
@@ -98,6 +104,7 @@ def family_run(job: tuple[str, int, dict]) -> dict:
         ),
         "recall_nonconvex": float(np.mean(concave)) if concave else None,
         "recall_convex": float(np.mean(convex)) if convex else None,
+        "known_nonconvex": float(np.mean(known_concave)) if known_concave else None,
         "coverage": s["coverage"],
         "false_cells": s["fill_false_cells"],
         "recall": float((team[inside] == -1).mean()) if inside.any() else 1.0,
@@ -122,6 +129,7 @@ def families_table(df: pd.DataFrame) -> pd.DataFrame:
             "obstacle_recall_min": g["recall_obstacle_min"].min(),
             "recall_convex": g["recall_convex"].mean(),
             "recall_nonconvex": g["recall_nonconvex"].mean(),
+            "known_nonconvex": g["known_nonconvex"].mean(),
             "unreachable_free_mean": g["unreachable_free"].mean(),
             "wall_s_mean": g["wall_time"].mean(),
         }

@@ -109,3 +109,24 @@ def test_shapes_can_travel_as_compact_messages():
     assert r.summary["fill_precision"] == 1.0
     received = ds.events_frame(r)
     assert (received.kind == "shape_received").any()
+
+
+def test_a_concave_corner_keeps_following_with_the_same_sense():
+    """docs/design.md, concave corners, steps 1-2: the closest point jumps, the agent turns on.
+
+    An L's concave corner at the origin: side 1 is y = 0 (obstacle below), side
+    2 is x = 0 (obstacle to the right). At the bisector the closest point jumps
+    from side 1 to side 2; the navigator stays in FOLLOW with its sense (no
+    eq. 23 leave, no new sense) and eq. (20) turns it up along side 2.
+    """
+    nav = Circumnavigator(Params())
+    v = np.array([1.0, 0.0])
+    target = np.array([40.0, 0.0])  # beyond the corner, through the obstacle
+    assert nav.step(np.array([-9.0, 6.5]), v, target, np.array([-9.0, 0.0]), 6.5, 0) == "start"
+    sense = nav.sense
+    assert nav.step(np.array([-6.6, 6.5]), v, target, np.array([-6.6, 0.0]), 6.5, 0) is None
+    p = np.array([-6.4, 6.5])
+    assert nav.step(p, v, target, np.array([0.0, 6.5]), 6.4, 0) is None  # the jump
+    assert nav.mode == FOLLOW and nav.sense == sense and nav.obstacle == 0
+    direction = (nav.p_tt - p) / np.linalg.norm(nav.p_tt - p)
+    np.testing.assert_allclose(direction, (0.0, 1.0), atol=1e-9)  # along side 2, away from y = 0

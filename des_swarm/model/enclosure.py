@@ -226,3 +226,79 @@ def window_fill(m: np.ndarray, barrier: np.ndarray, rows: slice, cols: slice) ->
     out = np.zeros(m.shape, dtype=bool)
     out[rows, cols] = enclosed(barrier[rows, cols]) & (m[rows, cols] == UNIDENTIFIED)
     return out
+
+
+def pocket_sensed(m: np.ndarray, grid: Grid, a: np.ndarray, b: np.ndarray, c: np.ndarray) -> bool:
+    """Whether every cell whose centre lies in the triangle a, b, c is identified in ``m``.
+
+    The triangle of a concave-corner chord a-b and its corner c
+    (:func:`corner_chord`) is the pocket that joining the chord cuts off; the
+    chord may close a loop in map ``m`` only when none of its cells is
+    unidentified there, so the pocket's free cells are never filled. The agent
+    that saw the jump sensed the pocket; an agent that received the chord may
+    not have received the sensed cells (a lost map message).
+    """
+    tri = np.array([a, b, c], dtype=float)
+    lo, hi = tri.min(axis=0), tri.max(axis=0)
+    c0 = max(int(np.floor((lo[0] - grid.x0) / grid.cell)), 0)
+    c1 = min(int(np.ceil((hi[0] - grid.x0) / grid.cell)) + 1, grid.nx)
+    r0 = max(int(np.floor((lo[1] - grid.y0) / grid.cell)), 0)
+    r1 = min(int(np.ceil((hi[1] - grid.y0) / grid.cell)) + 1, grid.ny)
+    if c1 <= c0 or r1 <= r0:
+        return True
+    x = grid.xc[None, c0:c1]
+    y = grid.yc[r0:r1, None]
+    area = (tri[1, 0] - tri[0, 0]) * (tri[2, 1] - tri[0, 1]) - (tri[1, 1] - tri[0, 1]) * (
+        tri[2, 0] - tri[0, 0]
+    )
+    sign = 1.0 if area >= 0 else -1.0
+    inside = np.ones((r1 - r0, c1 - c0), dtype=bool)
+    for i in range(3):
+        p, q = tri[i], tri[(i + 1) % 3]
+        inside &= sign * ((q[0] - p[0]) * (y - p[1]) - (q[1] - p[1]) * (x - p[0])) >= -1e-9
+    return bool((m[r0:r1, c0:c1][inside] != UNIDENTIFIED).all())
+
+
+class ChordStore:
+    """The concave-corner chords of every obstacle, own and received: (a, b, corner) triples.
+
+    A chord is stored once (keyed by its ends on a ``spacing`` lattice);
+    ``fresh`` holds those added since :meth:`take_fresh`, to be sent on, as
+    :class:`des_swarm.model.recognition.BoundaryStore` does for points.
+    """
+
+    def __init__(self, spacing: float):
+        if not spacing > 0:
+            raise ValueError(f"spacing must be > 0, got {spacing}")
+        self.spacing = spacing
+        self._keys: dict[int, set[tuple[int, int, int, int]]] = {}
+        self._chords: dict[int, list[np.ndarray]] = {}
+        self.fresh: dict[int, list[np.ndarray]] = {}
+        self.version: dict[int, int] = {}
+
+    def add(self, k: int, chords: np.ndarray, relay: bool = True) -> int:
+        """Store the chords ((n, 3, 2): a, b, corner) of obstacle ``k`` not yet known."""
+        keys = self._keys.setdefault(k, set())
+        added = 0
+        for tri in np.asarray(chords, dtype=float).reshape(-1, 3, 2):
+            key = tuple(int(v) for v in np.floor(tri[:2].reshape(-1) / self.spacing))
+            if key in keys:
+                continue
+            keys.add(key)
+            self._chords.setdefault(k, []).append(tri.copy())
+            if relay:
+                self.fresh.setdefault(k, []).append(tri.copy())
+            added += 1
+        if added:
+            self.version[k] = self.version.get(k, 0) + 1
+        return added
+
+    def chords(self, k: int) -> np.ndarray:
+        """All chords of obstacle ``k``, shape (n, 3, 2)."""
+        return np.array(self._chords.get(k, []), dtype=float).reshape(-1, 3, 2)
+
+    def take_fresh(self) -> dict[int, np.ndarray]:
+        """The chords added since the last call, by obstacle; then forget them as fresh."""
+        out = {k: np.array(v, dtype=float).reshape(-1, 3, 2) for k, v in self.fresh.items() if v}
+        self.fresh = {}
+        return out

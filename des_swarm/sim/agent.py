@@ -62,7 +62,14 @@ from ..comm.messages import (
 from ..model import targeting
 from ..model.circumnavigation import ROUND, TRACK, Circumnavigator
 from ..model.circumnavigation import Params as NavParams
-from ..model.enclosure import corner_chord, proximity_cells, window_fill
+from ..model.enclosure import (
+    ChordStore,
+    corner_chord,
+    pocket_sensed,
+    proximity_cells,
+    segment_cells,
+    window_fill,
+)
 from ..model.infomap import OCCUPIED, UNIDENTIFIED, InformationMap, join_into
 from ..model.recognition import (
     BoundaryStore,
@@ -83,12 +90,9 @@ from ..model.recognition import (
 from ..model.world import WALL
 
 CHORD_ID = 0x4000
-"""Boundary messages for obstacle ``k + CHORD_ID`` carry points sampled along the
-concave-corner chords of obstacle k (:meth:`Agent.corner_chords`), not boundary points;
-the obstacle id of the message format is 16 bits, so ids stay below this."""
-
-CHORD_STEP = 0.5
-"""m: spacing of the points sampled along a concave-corner chord (below enclosure_max_gap)."""
+"""A boundary message for obstacle ``k + CHORD_ID`` carries one concave-corner chord of
+obstacle k as three points (its ends and its corner, :meth:`Agent.corner_chords`), not
+boundary points; the obstacle id of the message format is 16 bits, ids stay below this."""
 
 if TYPE_CHECKING:
     from ..comm.radio import Channel
@@ -208,9 +212,9 @@ class Agent:
         self._pooled = rc.enabled and (
             rc.hull_fill or rc.arc_fit or rc.share_boundary or rc.enclosure_fill
         )
-        # Enclosure fill (docs/design.md): points along concave-corner chords, own and
-        # received; each obstacle's last samples (tick, p, q); what was last filled from.
-        self.chords = BoundaryStore(rc.boundary_spacing)
+        # Enclosure fill (docs/design.md): concave-corner chords, own and received; each
+        # obstacle's last samples (tick, p, q); what it was last filled from.
+        self.chords = ChordStore(rc.boundary_spacing)
         self._trail: dict[int, list[tuple[int, np.ndarray, np.ndarray]]] = {}
         self._enclosed: dict[int, tuple[int, int]] = {}
         self._enclosure_logged: set[int] = set()
@@ -405,9 +409,9 @@ class Agent:
         consecutive sensing ticks go to
         :func:`des_swarm.model.enclosure.corner_chord` when the closest point
         jumped between the middle two (it moved farther than the agent,
-        :func:`jump_shows_concave`). The chord of a concave corner is sampled
-        every ``CHORD_STEP`` into :attr:`chords`, shared like boundary points;
-        the chord of a mouth is never kept (``recognition.enclosure_fill``).
+        :func:`jump_shows_concave`). The chord of a concave corner goes into
+        :attr:`chords` with its corner, shared like boundary points; the chord
+        of a mouth is never kept (``recognition.enclosure_fill``).
         """
         p = self.p.copy()
         r_s = self.cfg.sensing.r_s
@@ -428,22 +432,23 @@ class Agent:
             )
             if chord is None:
                 continue
-            a, b, _ = chord
-            n = max(2, math.ceil(math.hypot(*(b - a)) / CHORD_STEP) + 1)
-            t = np.linspace(0.0, 1.0, n)[:, None]
-            if self.chords.add(k, a + t * (b - a)):
-                self._event("corner_chord", k, f"{math.hypot(*(b - a)):.2f} m")
+            a, b, c = chord
+            if self.chords.add(k, np.array([a, b, c])):
+                length = math.hypot(*(b - a))
+                self._event("corner_chord", k, f"{length:.2f} m, corner ({c[0]:.2f}, {c[1]:.2f})")
 
     def enclosure_fill(self) -> None:
         """Fill what the pooled boundary of each non-convex or irregular obstacle encloses.
 
         Not in the paper (docs/design.md, "Identification with no oracle"). The
-        barrier of obstacle k is its pooled boundary points and its chord points
-        (own and received), every two at most ``recognition.enclosure_max_gap``
-        apart joined (:func:`des_swarm.model.enclosure.proximity_cells`: the
-        pooled points have no order); the fill is the unidentified cells it
-        encloses inside its bounding box (:func:`window_fill`). Re-evaluated
-        when the obstacle's points or chords grew.
+        barrier of obstacle k is its pooled boundary points, every two at most
+        ``recognition.enclosure_max_gap`` apart joined
+        (:func:`des_swarm.model.enclosure.proximity_cells`: the pooled points
+        have no order), and its concave-corner chords (own and received) whose
+        pocket is identified in M_i (:func:`pocket_sensed`); the fill is the
+        unidentified cells it encloses inside its bounding box
+        (:func:`window_fill`). Re-evaluated when the obstacle's points or
+        chords grew, or while a chord's pocket is not yet identified here.
         """
         rc = self.cfg.recognition
         grid = self.world.grid
@@ -451,12 +456,17 @@ class Agent:
             key = (self.boundary.version.get(k, 0), self.chords.version.get(k, 0))
             if self._enclosed.get(k) == key:
                 continue
-            self._enclosed[k] = key
-            pts = np.concatenate([self.boundary.points(k), self.chords.points(k)])
+            pts = self.boundary.points(k)
             if len(pts) < 3:
                 continue
+            chords = self.chords.chords(k)
+            sensed = np.array([pocket_sensed(self.map.m, grid, *tri) for tri in chords], bool)
+            if sensed.all():  # else retried: the pocket's cells may yet arrive
+                self._enclosed[k] = key
+            used = chords[sensed]
             barrier = proximity_cells(pts, grid, rc.enclosure_max_gap)
-            r, c = grid.cell_of(pts)
+            barrier |= segment_cells(pts[:0], used[:, 0], used[:, 1], grid)
+            r, c = grid.cell_of(np.concatenate([pts, used.reshape(-1, 2)]))
             rows = slice(max(int(r.min()) - 2, 0), min(int(r.max()) + 3, grid.ny))
             cols = slice(max(int(c.min()) - 2, 0), min(int(c.max()) + 3, grid.nx))
             cells = self._mark(window_fill(self.map.m, barrier, rows, cols))
@@ -802,9 +812,10 @@ class Agent:
                 flag = k in self._concave
                 for payload in encode_boundary(k, pts, self.radio.max_payload, flag):
                     self.radio.send(BOUNDARY, payload)
-            for k, pts in sorted(self.chords.take_fresh().items()):
-                for payload in encode_boundary(k + CHORD_ID, pts, self.radio.max_payload):
-                    self.radio.send(BOUNDARY, payload)
+            for k, chords in sorted(self.chords.take_fresh().items()):
+                for tri in chords:  # one chord a message: never split between payloads
+                    for payload in encode_boundary(k + CHORD_ID, tri, self.radio.max_payload):
+                        self.radio.send(BOUNDARY, payload)
             yield until_next(self.env, period, SEND)
 
     def send_map(self, j: int, now: int, refresh: int | None) -> None:
@@ -866,8 +877,9 @@ class Agent:
                     self._event("shape_received", k, f"from agent {msg.sender}")
             elif msg.kind == BOUNDARY:
                 k, pts, not_convex = decode_boundary(msg.payload)
-                if k >= CHORD_ID:  # points along another agent's concave-corner chords
-                    self.chords.add(k - CHORD_ID, pts, relay=self.cfg.comm.relay)
+                if k >= CHORD_ID:  # another agent's concave-corner chord: ends and corner
+                    if len(pts) == 3:
+                        self.chords.add(k - CHORD_ID, pts, relay=self.cfg.comm.relay)
                     continue
                 self.boundary.add(k, pts, relay=self.cfg.comm.relay)
                 if not_convex and k not in self._concave:
