@@ -19,9 +19,11 @@ from scipy import ndimage
 import des_swarm as ds
 from des_swarm.config import ObstacleSpec, WorldConfig, from_dict
 from des_swarm.model.enclosure import (
+    ChordStore,
     corner_chord,
     enclosure_fill,
     enclosure_labels,
+    pocket_sensed,
     proximity_cells,
     trace_cells,
     window_fill,
@@ -353,3 +355,30 @@ def test_window_fill_leaves_identified_cells_and_other_obstacles_alone():
     ring[3:7, 3:7] = False
     m2 = np.where(ring, OCCUPIED, UNIDENTIFIED).astype(np.int8)
     assert not window_fill(m2, np.zeros_like(ring), rows, cols).any()
+
+
+def test_a_chord_closes_a_loop_only_where_its_pocket_is_identified():
+    """A receiver that lacks the sender's sensed pocket must not join the chord (lossy radio)."""
+    w = World(WorldConfig())
+    g = w.grid
+    a, b, c = np.array([-7.1, 0.0]), np.array([0.0, 7.1]), np.array([0.0, 0.0])
+    m = np.full(g.shape, UNIDENTIFIED, dtype=np.int8)
+    assert not pocket_sensed(m, g, a, b, c)
+    xy = np.stack(np.meshgrid(g.xc, g.yc), axis=-1)
+    m[np.hypot(xy[..., 0] + 5.0, xy[..., 1] - 5.0) <= 10.0] = IDENTIFIED  # sensed from (-5, 5)
+    assert pocket_sensed(m, g, a, b, c)
+    m[g.cell_of(np.array([-1.2, 1.2]))] = UNIDENTIFIED  # one pocket cell not known here
+    assert not pocket_sensed(m, g, a, b, c)
+
+
+def test_chord_store_keeps_each_chord_once_and_hands_on_the_new_ones():
+    store = ChordStore(0.25)
+    tri = np.array([[-7.1, 0.0], [0.0, 7.1], [0.0, 0.0]])
+    assert store.add(3, tri) == 1
+    assert store.add(3, tri + 0.01) == 0  # the same ends on the lattice: known
+    assert store.add(3, tri, relay=False) == 0
+    fresh = store.take_fresh()
+    assert list(fresh) == [3] and fresh[3].shape == (1, 3, 2)
+    assert store.take_fresh() == {}
+    assert store.add(3, tri + 1.0, relay=False) == 1 and store.take_fresh() == {}
+    assert store.chords(3).shape == (2, 3, 2) and store.version[3] == 2
