@@ -23,8 +23,9 @@ from des_swarm.model.enclosure import (
     corner_chord,
     enclosure_fill,
     enclosure_labels,
-    pocket_sensed,
+    pocket_cells,
     proximity_cells,
+    segment_cells,
     trace_cells,
     window_fill,
 )
@@ -357,18 +358,30 @@ def test_window_fill_leaves_identified_cells_and_other_obstacles_alone():
     assert not window_fill(m2, np.zeros_like(ring), rows, cols).any()
 
 
-def test_a_chord_closes_a_loop_only_where_its_pocket_is_identified():
-    """A receiver that lacks the sender's sensed pocket must not join the chord (lossy radio)."""
-    w = World(WorldConfig())
+def test_a_received_chord_never_fills_its_pocket():
+    """A receiver that lacks the sender's sensed pocket must not fill it (lossy radio)."""
+    w = world_of(((0.0, 0.0), (0.0, -15.0), (15.0, -15.0), (15.0, 15.0), (0.0, 15.0), (0.0, 7.1),
+                  (0.0, 0.0)))  # fmt: skip
     g = w.grid
+    # An L-like outline: sides y = 0 (x < 0 free above) and x = 0 (y > 0 free left), traced
+    # densely except near the corner; the chord joins the feet at 7.1 m from it.
     a, b, c = np.array([-7.1, 0.0]), np.array([0.0, 7.1]), np.array([0.0, 0.0])
-    m = np.full(g.shape, UNIDENTIFIED, dtype=np.int8)
-    assert not pocket_sensed(m, g, a, b, c)
+    outline = np.array([(-7.1, 0.0), (-15.0, 0.0), (-15.0, -15.0), (15.0, -15.0), (15.0, 15.0),
+                        (0.0, 15.0), (0.0, 7.1)])  # fmt: skip
+    pts = dense_boundary(outline)[:-1]
+    barrier = proximity_cells(pts, g, 2.0) | segment_cells(pts[:0], a[None], b[None], g)
+    m = np.full(g.shape, UNIDENTIFIED, dtype=np.int8)  # nothing sensed here
+    rows, cols = slice(0, g.ny), slice(0, g.nx)
+    pocket = pocket_cells(g, np.array([[a, b, c]]))
     xy = np.stack(np.meshgrid(g.xc, g.yc), axis=-1)
-    m[np.hypot(xy[..., 0] + 5.0, xy[..., 1] - 5.0) <= 10.0] = IDENTIFIED  # sensed from (-5, 5)
-    assert pocket_sensed(m, g, a, b, c)
-    m[g.cell_of(np.array([-1.2, 1.2]))] = UNIDENTIFIED  # one pocket cell not known here
-    assert not pocket_sensed(m, g, a, b, c)
+    assert pocket.sum() > 10 and (xy[pocket][:, 0] < 0).all() and (xy[pocket][:, 1] > 0).all()
+    bare = window_fill(m, barrier, rows, cols)
+    assert (bare & pocket).any()  # without the exclusion the pocket's free cells are filled
+    fill = window_fill(m, barrier, rows, cols, pocket)
+    assert fill.any() and not (fill & pocket).any()
+    inside = (xy[..., 0] > -15) & (xy[..., 1] > -15) & (xy[..., 0] < 15) & (xy[..., 1] < 15)
+    free = inside & (xy[..., 0] < 0) & (xy[..., 1] > 0)  # the free wedge
+    assert not (fill & free).any()
 
 
 def test_chord_store_keeps_each_chord_once_and_hands_on_the_new_ones():

@@ -215,48 +215,63 @@ def corner_chord(
     return a.copy(), b.copy(), c
 
 
-def window_fill(m: np.ndarray, barrier: np.ndarray, rows: slice, cols: slice) -> np.ndarray:
+def window_fill(
+    m: np.ndarray,
+    barrier: np.ndarray,
+    rows: slice,
+    cols: slice,
+    exclude: np.ndarray | None = None,
+) -> np.ndarray:
     """:func:`enclosure_fill` of one obstacle's barrier alone, inside a window of the map.
 
     The window's border counts as the outside, so the window must hold the
     whole barrier with a margin of a cell; only the barrier (not every
     occupied cell of the map) closes loops, so no loop is closed between two
-    obstacles. Returns a grid-shape mask.
+    obstacles. Cells of ``exclude`` (e.g. :func:`pocket_cells`) are never
+    filled. Returns a grid-shape mask.
     """
     out = np.zeros(m.shape, dtype=bool)
     out[rows, cols] = enclosed(barrier[rows, cols]) & (m[rows, cols] == UNIDENTIFIED)
+    if exclude is not None:
+        out &= ~exclude
     return out
 
 
-def pocket_sensed(m: np.ndarray, grid: Grid, a: np.ndarray, b: np.ndarray, c: np.ndarray) -> bool:
-    """Whether every cell whose centre lies in the triangle a, b, c is identified in ``m``.
+def pocket_cells(grid: Grid, chords: np.ndarray) -> np.ndarray:
+    """Cells whose centre lies in the pocket (triangle a, b, corner) of any of ``chords``.
 
-    The triangle of a concave-corner chord a-b and its corner c
-    (:func:`corner_chord`) is the pocket that joining the chord cuts off; the
-    chord may close a loop in map ``m`` only when none of its cells is
-    unidentified there, so the pocket's free cells are never filled. The agent
-    that saw the jump sensed the pocket; an agent that received the chord may
-    not have received the sensed cells (a lost map message).
+    Joining a concave-corner chord a-b (:func:`corner_chord`) cuts off the
+    pocket between the chord and the corner: free cells, which the agent that
+    saw the jump sensed. An agent that received the chord may not have
+    received those sensed cells (a lost map message), so its fill leaves them
+    out.
+
+    Args:
+        grid: The map's grid.
+        chords: (n, 3, 2): each chord's ends a, b and its corner.
+
+    Returns:
+        Bool mask (grid shape).
     """
-    tri = np.array([a, b, c], dtype=float)
-    lo, hi = tri.min(axis=0), tri.max(axis=0)
-    c0 = max(int(np.floor((lo[0] - grid.x0) / grid.cell)), 0)
-    c1 = min(int(np.ceil((hi[0] - grid.x0) / grid.cell)) + 1, grid.nx)
-    r0 = max(int(np.floor((lo[1] - grid.y0) / grid.cell)), 0)
-    r1 = min(int(np.ceil((hi[1] - grid.y0) / grid.cell)) + 1, grid.ny)
-    if c1 <= c0 or r1 <= r0:
-        return True
-    x = grid.xc[None, c0:c1]
-    y = grid.yc[r0:r1, None]
-    area = (tri[1, 0] - tri[0, 0]) * (tri[2, 1] - tri[0, 1]) - (tri[1, 1] - tri[0, 1]) * (
-        tri[2, 0] - tri[0, 0]
-    )
-    sign = 1.0 if area >= 0 else -1.0
-    inside = np.ones((r1 - r0, c1 - c0), dtype=bool)
-    for i in range(3):
-        p, q = tri[i], tri[(i + 1) % 3]
-        inside &= sign * ((q[0] - p[0]) * (y - p[1]) - (q[1] - p[1]) * (x - p[0])) >= -1e-9
-    return bool((m[r0:r1, c0:c1][inside] != UNIDENTIFIED).all())
+    out = np.zeros(grid.shape, dtype=bool)
+    for tri in np.asarray(chords, dtype=float).reshape(-1, 3, 2):
+        lo, hi = tri.min(axis=0), tri.max(axis=0)
+        c0 = max(int(np.floor((lo[0] - grid.x0) / grid.cell)), 0)
+        c1 = min(int(np.ceil((hi[0] - grid.x0) / grid.cell)) + 1, grid.nx)
+        r0 = max(int(np.floor((lo[1] - grid.y0) / grid.cell)), 0)
+        r1 = min(int(np.ceil((hi[1] - grid.y0) / grid.cell)) + 1, grid.ny)
+        if c1 <= c0 or r1 <= r0:
+            continue
+        x = grid.xc[None, c0:c1]
+        y = grid.yc[r0:r1, None]
+        e1, e2 = tri[1] - tri[0], tri[2] - tri[0]
+        sign = 1.0 if e1[0] * e2[1] - e1[1] * e2[0] >= 0 else -1.0
+        inside = np.ones((r1 - r0, c1 - c0), dtype=bool)
+        for k in range(3):
+            p, q = tri[k], tri[(k + 1) % 3]
+            inside &= sign * ((q[0] - p[0]) * (y - p[1]) - (q[1] - p[1]) * (x - p[0])) >= -1e-9
+        out[r0:r1, c0:c1] |= inside
+    return out
 
 
 class ChordStore:

@@ -65,7 +65,7 @@ from ..model.circumnavigation import Params as NavParams
 from ..model.enclosure import (
     ChordStore,
     corner_chord,
-    pocket_sensed,
+    pocket_cells,
     proximity_cells,
     segment_cells,
     window_fill,
@@ -444,11 +444,11 @@ class Agent:
         barrier of obstacle k is its pooled boundary points, every two at most
         ``recognition.enclosure_max_gap`` apart joined
         (:func:`des_swarm.model.enclosure.proximity_cells`: the pooled points
-        have no order), and its concave-corner chords (own and received) whose
-        pocket is identified in M_i (:func:`pocket_sensed`); the fill is the
-        unidentified cells it encloses inside its bounding box
-        (:func:`window_fill`). Re-evaluated when the obstacle's points or
-        chords grew, or while a chord's pocket is not yet identified here.
+        have no order), and its concave-corner chords (own and received); the
+        fill is the unidentified cells it encloses inside its bounding box
+        (:func:`window_fill`), less the chords' pockets (:func:`pocket_cells`:
+        free cells the chord's finder sensed, which this map may lack).
+        Re-evaluated when the obstacle's points or chords grew.
         """
         rc = self.cfg.recognition
         grid = self.world.grid
@@ -459,17 +459,15 @@ class Agent:
             pts = self.boundary.points(k)
             if len(pts) < 3:
                 continue
+            self._enclosed[k] = key
             chords = self.chords.chords(k)
-            sensed = np.array([pocket_sensed(self.map.m, grid, *tri) for tri in chords], bool)
-            if sensed.all():  # else retried: the pocket's cells may yet arrive
-                self._enclosed[k] = key
-            used = chords[sensed]
             barrier = proximity_cells(pts, grid, rc.enclosure_max_gap)
-            barrier |= segment_cells(pts[:0], used[:, 0], used[:, 1], grid)
-            r, c = grid.cell_of(np.concatenate([pts, used.reshape(-1, 2)]))
+            barrier |= segment_cells(pts[:0], chords[:, 0], chords[:, 1], grid)
+            r, c = grid.cell_of(np.concatenate([pts, chords.reshape(-1, 2)]))
             rows = slice(max(int(r.min()) - 2, 0), min(int(r.max()) + 3, grid.ny))
             cols = slice(max(int(c.min()) - 2, 0), min(int(c.max()) + 3, grid.nx))
-            cells = self._mark(window_fill(self.map.m, barrier, rows, cols))
+            pockets = pocket_cells(grid, chords)
+            cells = self._mark(window_fill(self.map.m, barrier, rows, cols, pockets))
             if cells and k not in self._enclosure_logged:
                 self._enclosure_logged.add(k)
                 self._event("enclosure_fill", k, f"{cells} cells")
