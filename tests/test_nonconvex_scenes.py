@@ -125,9 +125,14 @@ def test_non_convex_obstacles_are_never_filled_wrongly(family, seed, loss):
 def test_the_enclosure_fill_identifies_an_L_and_off_leaves_it_unidentified():
     """Pooled boundary points and concave-corner chords close the L's loop: the team fills it."""
     cfg = scenes.config("L", 1).replace({"sim.t_max": 100.0})
-    on = ds.run(cfg, seed=1).summary
+    sim = ds.Simulation(cfg, seed=1)
+    on = sim.run().summary
     assert on["fill_false_cells"] == 0
     assert on["reachable_coverage"] >= 1.0  # both L's filled: 100 % by 100 s
+    # Chords travel: some agent holds a chord it did not find itself.
+    found = [sum(e.kind == "corner_chord" for e in a.events) for a in sim.agents]
+    held = [sum(len(a.chords.chords(k)) for k in (0, 1)) for a in sim.agents]
+    assert any(h > f for h, f in zip(held, found, strict=True))
     off = ds.run(cfg.replace({"recognition.enclosure_fill": False}), seed=1).summary
     assert off["obstacle_0_known"] < 1.0 and off["obstacle_1_known"] < 1.0  # insides left
 

@@ -245,7 +245,8 @@ def test_a_not_convex_flag_on_received_points_blocks_the_hull_fill_and_is_passed
         + [[40 - t, 40] for t in np.arange(0, 20, 0.2)]
         + [[20, 40 - t] for t in np.arange(0, 20, 0.2)]
     )
-    agent, env, _, channel = lone_agent()
+    # The hull fill alone: the enclosure fill (below) fills a closed outline of any shape.
+    agent, env, _, channel = lone_agent(**{"recognition.enclosure_fill": False})
     env.run(until=ticks(0.05))
     for payload in encode_boundary(0, square, float("inf"), not_convex=True):
         channel.inboxes[0].put(Message(BOUNDARY, 1, 0, payload, len(payload), env.now))
@@ -254,6 +255,26 @@ def test_a_not_convex_flag_on_received_points_blocks_the_hull_fill_and_is_passed
     sent = [decode_boundary(p) for _, kind, p, _ in channel.radios[0].sent if kind == BOUNDARY]
     assert sent and all(flag for _, _, flag in sent)
     assert any(e.kind == "not_convex" for e in agent.events)
+
+
+def test_a_closed_outline_flagged_not_convex_gets_the_enclosure_fill_not_the_hull_fill():
+    square = np.array(
+        [[20 + t, 20] for t in np.arange(0, 20, 0.2)]
+        + [[40, 20 + t] for t in np.arange(0, 20, 0.2)]
+        + [[40 - t, 40] for t in np.arange(0, 20, 0.2)]
+        + [[20, 40 - t] for t in np.arange(0, 20, 0.2)]
+    )
+    agent, env, _, channel = lone_agent()
+    env.run(until=ticks(0.05))
+    for payload in encode_boundary(0, square, float("inf"), not_convex=True):
+        channel.inboxes[0].put(Message(BOUNDARY, 1, 0, payload, len(payload), env.now))
+    env.run(until=env.now + ticks(2.0))
+    kinds = {e.kind for e in agent.events}
+    assert "enclosure_fill" in kinds and "hull_fill" not in kinds
+    g = agent.world.grid
+    x, y = np.meshgrid(g.xc, g.yc)
+    inside = (x > 20) & (x < 40) & (y > 20) & (y < 40)
+    assert agent.filled.any() and not agent.filled[~inside].any()
 
 
 def test_points_of_one_straight_side_show_no_concavity():
