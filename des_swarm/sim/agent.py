@@ -215,6 +215,7 @@ class Agent:
         # Enclosure fill (docs/design.md): concave-corner chords, own and received; each
         # obstacle's last samples (tick, p, q); what it was last filled from.
         self.chords = ChordStore(rc.boundary_spacing)
+        self._share_chords = world.n_obstacles <= CHORD_ID  # ids k + CHORD_ID fit 16 bits
         self._trail: dict[int, list[tuple[int, np.ndarray, np.ndarray]]] = {}
         self._enclosed: dict[int, tuple[int, int]] = {}
         self._enclosure_logged: set[int] = set()
@@ -811,6 +812,8 @@ class Agent:
                 for payload in encode_boundary(k, pts, self.radio.max_payload, flag):
                     self.radio.send(BOUNDARY, payload)
             for k, chords in sorted(self.chords.take_fresh().items()):
+                if not self._share_chords:
+                    break
                 for tri in chords:  # one chord a message: never split between payloads
                     for payload in encode_boundary(k + CHORD_ID, tri, self.radio.max_payload):
                         self.radio.send(BOUNDARY, payload)
@@ -875,7 +878,7 @@ class Agent:
                     self._event("shape_received", k, f"from agent {msg.sender}")
             elif msg.kind == BOUNDARY:
                 k, pts, not_convex = decode_boundary(msg.payload)
-                if k >= CHORD_ID:  # another agent's concave-corner chord: ends and corner
+                if k >= CHORD_ID and self._share_chords:  # a chord: its ends and corner
                     if len(pts) == 3:
                         self.chords.add(k - CHORD_ID, pts, relay=self.cfg.comm.relay)
                     continue
