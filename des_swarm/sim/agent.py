@@ -208,6 +208,7 @@ class Agent:
         self._irregular: set[int] = set()
         self.shapes: dict[int, Circle | Polygon] = {}  # recognised, by obstacle id
         self._filled_circles: set[int] = set()
+        self._polygon_ring: dict[int, int] = {}  # occupied cells round a polygon at its last fill
         self.filled = np.zeros(world.grid.shape, dtype=bool)  # cells this agent filled
         # Pooled boundary points (hull fill, arc fit, boundary messages), and what was
         # last evaluated of each obstacle.
@@ -493,6 +494,16 @@ class Agent:
         elif self.cfg.recognition.polygon_fill == "vertices" or shared:
             mask = polygon_vertex_cells(grid.xc, grid.yc, shape)
         else:
+            # Steps 5-6 read only the occupied cells round the polygon, and cells never stop
+            # being occupied: with as many there as at the last fill, the fill is the last
+            # one, already made.
+            v = np.asarray(shape.vertices, dtype=float)
+            (r0, r1), (c0, c1) = grid.cell_of(np.array([v.min(axis=0), v.max(axis=0)]))
+            box = (slice(max(r0 - 1, 0), r1 + 2), slice(max(c0 - 1, 0), c1 + 2))
+            ring = int(np.count_nonzero(self.map.m[box] == OCCUPIED))
+            if self._polygon_ring.get(k) == ring:
+                return 0
+            self._polygon_ring[k] = ring
             mask = polygon_cells(self.map.m == OCCUPIED, grid.xc, grid.yc, shape)
         if self.own is not None and not shared:
             self.own.occupy_mask(mask)
