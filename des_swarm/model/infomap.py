@@ -157,13 +157,9 @@ class InformationMap:
         if len(points) == 0:
             return 0
         r, c = self.grid.cell_of(points)
-        if len(r) == 1:  # one point (one obstacle in range): no sort needed
-            flat_cell = int(r[0]) * self.grid.nx + int(c[0])
-            if self.m.reshape(-1)[flat_cell] == OCCUPIED:
-                return 0
-            cells = np.array([flat_cell], dtype=np.intp)
-        else:
-            cells = np.unique(r * self.grid.nx + c)
+        cells = r * self.grid.nx + c
+        if len(cells) > 1:  # one point (one obstacle in range) needs no sort
+            cells = np.unique(cells)
         flat = self.m.reshape(-1)
         new = cells[flat[cells] != OCCUPIED]
         if len(new):

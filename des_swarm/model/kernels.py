@@ -803,7 +803,6 @@ def hull_gaps(points, hull, e, length, tol, max_gap):
     side, as ``recognition.convex_evidence`` visits them.
     """
     n, h = points.shape[0], hull.shape[0]
-    mids = np.empty((0, 2))
     out = []
     for j in range(h):
         t = np.empty(n + 2)
@@ -825,9 +824,8 @@ def hull_gaps(points, hull, e, length, tol, max_gap):
                 out.append(
                     (hull[j, 0] + e[j, 0] * s / length[j], hull[j, 1] + e[j, 1] * s / length[j])
                 )
-    if len(out):
-        mids = np.empty((len(out), 2))
-        for k in range(len(out)):
-            mids[k, 0] = out[k][0]
-            mids[k, 1] = out[k][1]
+    mids = np.empty((len(out), 2))
+    for k in range(len(out)):
+        mids[k, 0] = out[k][0]
+        mids[k, 1] = out[k][1]
     return mids

@@ -63,12 +63,12 @@ class Grid:
         if pts.shape == (2,):
             pts = pts[None, :]
         if pts.ndim == 2 and len(pts) <= 8:  # a few points: plain floats (same floor division)
-            x0, y0, c, nx, ny = self.x0, self.y0, self.cell, self.nx - 1, self.ny - 1
-            xy = pts.tolist()
             try:
-                cols = [min(max(int((x - x0) // c), 0), nx) for x, _ in xy]
-                rows = [min(max(int((y - y0) // c), 0), ny) for _, y in xy]
-                return np.array(rows, dtype=np.intp), np.array(cols, dtype=np.intp)
+                rc = [self.cell_index(x, y) for x, y in pts.tolist()]
+                return (
+                    np.array([r for r, _ in rc], dtype=np.intp),
+                    np.array([c for _, c in rc], dtype=np.intp),
+                )
             except (ValueError, OverflowError):  # a non-finite point: the array path below
                 pass
         pts = np.atleast_2d(pts)

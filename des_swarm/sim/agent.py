@@ -829,9 +829,8 @@ class Agent:
                 flag = k in self._concave
                 for payload in encode_boundary(k, pts, self.radio.max_payload, flag):
                     self.radio.send(BOUNDARY, payload)
-            for k, chords in sorted(self.chords.take_fresh().items()):
-                if not self._share_chords:
-                    break
+            chords_fresh = self.chords.take_fresh()
+            for k, chords in sorted(chords_fresh.items()) if self._share_chords else ():
                 for tri in chords:  # one chord a message: never split between payloads
                     for payload in encode_boundary(k + CHORD_ID, tri, self.radio.max_payload):
                         self.radio.send(BOUNDARY, payload)
