@@ -15,8 +15,11 @@ sense), median and max time to it over the completed runs, false cells (filled
 cells whose centre is free, summed), recall (share of obstacle cells marked
 occupied: mean and minimum; and the smallest of any one obstacle), and the
 unreachable free cells; known_nonconvex is the share of the non-convex insides known
-(occupied, or identified by sensing within r_s, Sec. 4.2). The failed runs are listed
-with what was left unknown.
+(occupied, or identified by sensing within r_s, Sec. 4.2). Completion_determinable
+also sets aside the undeterminable inside cells (obstacle cells no agent can sense
+that share an unsensed region with unreachable free ones: the walls of a deep notch
+narrower than 2 d_o, which nothing sensed locates; des_swarm.model.reachability),
+with its own median and max time. The failed runs are listed with what was left unknown.
 
 Default scenarios: experiments/paper.toml and experiments/scenarios/*.toml. Prints one
 row per scenario and obstacle: kind, how many seeds recognised it, median time of the
@@ -72,9 +75,16 @@ def family_run(job: tuple[str, int, dict]) -> dict:
     inside = truth == -1
     unknown = team == 0
     unreachable = s["unreachable_free_cells"]
+    undeterminable = s["undeterminable_inside_cells"]
     done = s["reachable_coverage"] >= 1.0
+    done_det = s["determinable_coverage"] >= 1.0
     ts = pd.DataFrame(r.timeseries)
     hit = ts.loc[ts["coverage"] >= 1.0 - unreachable / team.size - 1e-9, "t"]
+    # The first time the team knew as many cells as there are determinable ones
+    # (a lower bound if a fill also marked undeterminable cells: none did, see false_cells).
+    hit_det = ts.loc[
+        ts["coverage"] >= 1.0 - (unreachable + undeterminable) / team.size - 1e-9, "t"
+    ]
     which = r.config.world.obstacles
     shape_convex = [ob.kind == "circle" or _convex(ob.vertices) for ob in which]
     recalls = [s[f"obstacle_{k}_recall"] for k in range(len(which))]
@@ -98,7 +108,10 @@ def family_run(job: tuple[str, int, dict]) -> dict:
         "completed": done,
         "completed_all": s["completed"],
         "time_to_100": float(hit.iloc[0]) if done and len(hit) else None,
+        "completed_determinable": done_det,
+        "time_to_determinable": float(hit_det.iloc[0]) if done_det and len(hit_det) else None,
         "unreachable_free": unreachable,
+        "undeterminable_inside": undeterminable,
         "recall_obstacle_min": min(
             (s[f"obstacle_{k}_recall"] for k in range(len(which))), default=1.0
         ),
@@ -131,6 +144,12 @@ def families_table(df: pd.DataFrame) -> pd.DataFrame:
             "recall_nonconvex": g["recall_nonconvex"].mean(),
             "known_nonconvex": g["known_nonconvex"].mean(),
             "unreachable_free_mean": g["unreachable_free"].mean(),
+            "completion_determinable": g["completed_determinable"].apply(
+                lambda x: f"{x.sum()}/{len(x)}"
+            ),
+            "median_time_determinable_s": g["time_to_determinable"].median(),
+            "max_time_determinable_s": g["time_to_determinable"].max(),
+            "undeterminable_inside_mean": g["undeterminable_inside"].mean(),
             "wall_s_mean": g["wall_time"].mean(),
         }
     )
@@ -198,6 +217,7 @@ def main() -> None:
             if len(failed):
                 print("\nnot completed:")
                 cols = ["family", "seed", "coverage", "unknown_free", "unknown_inside"]
+                cols += ["unreachable_free", "undeterminable_inside", "completed_determinable"]
                 print(failed[cols + ["obstacles_left"]].to_string(index=False))
         return
     paths = args.scenarios or [str(HERE / "paper.toml")] + sorted(

@@ -30,7 +30,13 @@ from des_swarm.model.enclosure import (
     window_fill,
 )
 from des_swarm.model.infomap import IDENTIFIED, OCCUPIED, UNIDENTIFIED
-from des_swarm.model.reachability import reachable_cells, unreachable_free, unreachable_free_in
+from des_swarm.model.reachability import (
+    reachable_cells,
+    undeterminable_inside,
+    unreachable_free,
+    unreachable_free_in,
+    unsensable_in,
+)
 from des_swarm.model.world import World
 
 FOUR = ndimage.generate_binary_structure(2, 1)
@@ -256,6 +262,28 @@ def test_a_room_behind_a_narrow_door_is_unreachable_from_outside():
     assert not unreachable_free_in(w, 6.0, 10.0)[room].any()  # no starts: every region counts
 
 
+def test_the_walls_round_a_deep_narrow_notch_are_undeterminable_and_nothing_else():
+    """Inside cells that share an unsensed region with the notch's free cells; none elsewhere."""
+    w = world_of(U)
+    unsensed = unsensable_in(w, 6.0, 10.0)
+    und = undeterminable_inside(w.truth, unsensed)
+    assert und.any() and (w.truth[und] == -1).all() and unsensed[und].all()
+    # 4-connected, through unsensed cells, to an unreachable free cell: grow the
+    # notch's unreachable cells through the unsensed ones and find the same set.
+    free_seed = unsensed & (w.truth == 1)
+    grown = ndimage.binary_propagation(free_seed, structure=FOUR, mask=unsensed)
+    assert np.array_equal(und, grown & (w.truth == -1))
+    # The deep inside of a convex obstacle is unsensable too, but closed: determinable.
+    square = ((-20.0, -20.0), (20.0, -20.0), (20.0, 20.0), (-20.0, 20.0))
+    ws = world_of(square)
+    us = unsensable_in(ws, 6.0, 10.0)
+    assert us.any() and not undeterminable_inside(ws.truth, us).any()
+    wide = ((-20.0, -20.0), (20.0, -20.0), (20.0, 20.0), (14.0, 20.0), (14.0, -5.0),
+            (-14.0, -5.0), (-14.0, 20.0), (-20.0, 20.0))  # fmt: skip
+    ww = world_of(wide)
+    assert not undeterminable_inside(ww.truth, unsensable_in(ww, 6.0, 10.0)).any()
+
+
 def test_a_run_reports_the_unreachable_free_cells_apart():
     """The summary counts the notch's free cells no agent can sense, and coverage without them."""
     data = {
@@ -271,6 +299,10 @@ def test_a_run_reports_the_unreachable_free_cells_apart():
     expected = unreachable_free_in(World(cfg.world), 6.0, 10.0, None)
     assert s["unreachable_free_cells"] == int(expected.sum()) > 0
     assert 0 < s["reachable_coverage"] < 1 and s["reachable_coverage"] > s["coverage"] * 0.99
+    w = World(cfg.world)
+    und = undeterminable_inside(w.truth, unsensable_in(w, 6.0, 10.0, None))
+    assert s["undeterminable_inside_cells"] == int(und.sum()) > 0
+    assert s["determinable_coverage"] >= s["reachable_coverage"]
     open_area = from_dict({"world": {"obstacles": []}, "sim": {"t_max": 1.0}})
     assert ds.run(open_area, seed=0).summary["unreachable_free_cells"] == 0
 

@@ -1,11 +1,20 @@
-"""Free cells no agent can sense: the "unreachable free" count of a run.
+"""Cells no agent can sense: the "unreachable free" and "undeterminable inside" counts of a run.
 
 An agent's centre keeps at least d_o from every obstacle (the beta term of
 eq. 10), so it never enters a notch narrower than 2 d_o, and a cell farther
 than r_s from every point it can reach is never sensed (Sec. 4.2). Such cells
-are free in truth but stay unidentified whatever the team does; a metric
+that are free in truth stay unidentified whatever the team does; a metric
 reports them apart instead of as a failure to identify (docs/design.md,
 "Non-convex and irregular obstacles").
+
+The same holds for the inside cells that such an unsensed free region
+touches: where a deep notch narrower than 2 d_o runs into an obstacle, no
+agent senses where the notch's walls are, so no method without an oracle
+can tell the notch's cells from the obstacle's round it. The obstacle cells
+of every 4-connected region of unsensable cells that holds an unreachable
+free cell are "undeterminable inside"; an unsensable region of obstacle
+cells only (the deep inside of a convex obstacle) is not, since the sensed
+boundary round it closes it.
 
 This needs the ground truth, so it is for metrics only, never for an agent.
 Computed on the cell grid with ``scipy.ndimage`` distance transforms; a
@@ -71,6 +80,30 @@ def reachable_cells(
     return reach
 
 
+def unsensable_cells(
+    truth: np.ndarray,
+    cell: float,
+    d_o: float,
+    r_s: float,
+    clearance: np.ndarray | None = None,
+    starts: np.ndarray | None = None,
+    wall_clearance: float = 0.0,
+) -> np.ndarray:
+    """Cells, free or not, farther than ``r_s`` from every reachable point.
+
+    Arguments as :func:`reachable_cells`, plus the sensing range ``r_s`` (m).
+    A cell is sensed when its centre is within ``r_s`` of an agent's centre,
+    as in :meth:`des_swarm.model.infomap.InformationMap.sense_disc`.
+
+    Returns:
+        Bool mask, grid shape: cells that no agent can sense.
+    """
+    reach = reachable_cells(truth, cell, d_o, clearance, starts, wall_clearance)
+    if not reach.any():
+        return np.ones(truth.shape, dtype=bool)
+    return ndimage.distance_transform_edt(~reach, sampling=cell) > r_s + 1e-9
+
+
 def unreachable_free(
     truth: np.ndarray,
     cell: float,
@@ -82,19 +115,30 @@ def unreachable_free(
 ) -> np.ndarray:
     """Free cells farther than ``r_s`` from every reachable point (no agent can sense them).
 
-    Arguments as :func:`reachable_cells`, plus the sensing range ``r_s`` (m).
-    A cell is sensed when its centre is within ``r_s`` of an agent's centre,
-    as in :meth:`des_swarm.model.infomap.InformationMap.sense_disc`.
+    Arguments as :func:`unsensable_cells`.
 
     Returns:
         Bool mask, grid shape: truth-free cells that no agent can sense.
     """
-    free = truth == 1
-    reach = reachable_cells(truth, cell, d_o, clearance, starts, wall_clearance)
-    if not reach.any():
-        return free
-    near = ndimage.distance_transform_edt(~reach, sampling=cell) <= r_s + 1e-9
-    return free & ~near
+    unsensed = unsensable_cells(truth, cell, d_o, r_s, clearance, starts, wall_clearance)
+    return (truth == 1) & unsensed
+
+
+def undeterminable_inside(truth: np.ndarray, unsensed: np.ndarray) -> np.ndarray:
+    """Obstacle cells that an unsensable region shares with unreachable free cells.
+
+    Args:
+        truth: The ground truth (1 free, -1 inside an obstacle), grid shape.
+        unsensed: :func:`unsensable_cells` of that truth.
+
+    Returns:
+        Bool mask, grid shape: the inside cells of every 4-connected region of
+        ``unsensed`` that also holds a free cell. Nothing sensed separates them
+        from that free cell, so no oracle-free method can identify them.
+    """
+    labels, _ = ndimage.label(unsensed, structure=FOUR)
+    shared = np.unique(labels[unsensed & (truth == 1)])
+    return (truth == -1) & np.isin(labels, shared[shared > 0])
 
 
 def unreachable_free_in(
@@ -108,6 +152,16 @@ def unreachable_free_in(
         r_s: Sensing range r_s (m).
         starts: Agents' start positions (k, 2) in m, or ``None`` (every region counts).
     """
+    return (world.truth == 1) & unsensable_in(world, d_o, r_s, starts)
+
+
+def unsensable_in(
+    world: World, d_o: float, r_s: float, starts: np.ndarray | None = None
+) -> np.ndarray:
+    """:func:`unsensable_cells` of a world, with its exact cell-centre clearances.
+
+    Arguments as :func:`unreachable_free_in`.
+    """
     g = world.grid
     centres = g.centres()
     chunks = np.array_split(centres, max(1, len(centres) // CHUNK))  # bounded memory
@@ -116,4 +170,4 @@ def unreachable_free_in(
     if starts is not None:
         rows, cols = g.cell_of(np.asarray(starts, dtype=float))
         cells = np.column_stack([rows, cols])
-    return unreachable_free(world.truth, g.cell, d_o, r_s, clearance, cells)
+    return unsensable_cells(world.truth, g.cell, d_o, r_s, clearance, cells)

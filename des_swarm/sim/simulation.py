@@ -28,7 +28,7 @@ from ..comm.radio import Channel, MessageRecord
 from ..config import Config, as_seed
 from ..model import kernels
 from ..model.control import Gains, control_input
-from ..model.reachability import unreachable_free_in
+from ..model.reachability import undeterminable_inside, unsensable_in
 from ..model.sensing import Sensors
 from ..model.world import World
 from .agent import Agent, EventRecord, TargetRecord
@@ -369,7 +369,12 @@ class Simulation:
         its centre can reach, d_o from every obstacle (a notch narrower than
         2 d_o; :mod:`des_swarm.model.reachability`, ground truth, for metrics
         only); ``reachable_coverage``: share of all the other cells the team
-        knows, which reaches 1 when it identified everything it could.
+        knows. ``undeterminable_inside_cells``: obstacle cells that no agent can
+        sense either and that share an unsensed region with unreachable free
+        cells (the walls of a deep narrow notch, which nothing sensed locates);
+        ``determinable_coverage``: share of the cells neither unreachable free
+        nor undeterminable that the team knows, which reaches 1 when it
+        identified everything an oracle-free method can.
 
         ``fill_precision``: share of the cells filled by recognition whose centre
         lies inside an obstacle (1.0 means no fill ever marked a free cell);
@@ -384,11 +389,18 @@ class Simulation:
         cfg = self.cfg
         track = self.recorder.track_p
         starts = np.asarray(track[0]).reshape(-1, 2) if track else self.state.p
-        unreachable = unreachable_free_in(self.world, cfg.control.d_o, cfg.sensing.r_s, starts)
+        unsensed = unsensable_in(self.world, cfg.control.d_o, cfg.sensing.r_s, starts)
+        unreachable = unsensed & (self.world.truth == 1)
+        undeterminable = undeterminable_inside(self.world.truth, unsensed)
         others = ~unreachable
+        determinable = others & ~undeterminable
         out: dict[str, Any] = {
             "unreachable_free_cells": int(unreachable.sum()),
             "reachable_coverage": float((team[others] != 0).mean()) if others.any() else 1.0,
+            "undeterminable_inside_cells": int(undeterminable.sum()),
+            "determinable_coverage": (
+                float((team[determinable] != 0).mean()) if determinable.any() else 1.0
+            ),
             "fill_cells": int(filled.sum()),
             "fill_precision": float((which[filled] >= 0).mean()) if filled.any() else None,
             "fill_false_cells": int((which[filled] < 0).sum()),
