@@ -245,7 +245,12 @@ def _candidate(kind: str, rng: np.random.Generator, lo: float, hi: float) -> Obs
         return ObstacleSpec(kind="circle", center=(float(c[0]), float(c[1])), radius=r)
     shape = convex_polygon(rng) if kind == "convex" else SHAPES[kind](rng)
     verts = _placed(shape, rng, lo, hi)
-    return None if verts is None else ObstacleSpec(kind="polygon", vertices=tuple(verts))
+    if verts is None:
+        return None
+    v = np.asarray(verts)
+    if np.hypot(*(np.roll(v, -1, axis=0) - v).T).min() < 1e-3:
+        return None  # two vertices rounded onto one (a degenerate side): draw again
+    return ObstacleSpec(kind="polygon", vertices=tuple(verts))
 
 
 def _table(ob: ObstacleSpec) -> dict[str, Any]:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import importlib.util
 import itertools
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -71,6 +72,28 @@ def test_same_seed_same_scene_and_seeds_differ():
     assert scenes.scene("mixed", 4) == scenes.scene("mixed", 4)
     assert scenes.scene("mixed", 4) != scenes.scene("mixed", 5)
     assert scenes.scene("L", 4) != scenes.scene("U", 4)
+
+
+def test_no_candidate_has_a_degenerate_side():
+    """Mixed seed 29 once drew a convex polygon whose two vertices rounded onto one."""
+    seen = []
+    original = scenes._candidate
+
+    def spy(kind, rng, lo, hi):
+        ob = original(kind, rng, lo, hi)
+        if ob is not None and ob.kind == "polygon":
+            v = np.array(ob.vertices)
+            seen.append(np.hypot(*(np.roll(v, -1, axis=0) - v).T).min())
+        return ob
+
+    scenes._candidate = spy
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("error", RuntimeWarning)  # the 0/0 of a zero-length side
+            assert scenes.scene("mixed", 29) == scenes.scene("mixed", 29)
+    finally:
+        scenes._candidate = original
+    assert seen and min(seen) >= 1e-3
 
 
 def test_config_is_validated_and_runs():
