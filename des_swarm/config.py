@@ -441,6 +441,12 @@ class RecognitionConfig(_Section):
         "(joined up to enclosure_max_gap) and its concave-corner chords enclose; false: left "
         "unidentified",
     )
+    enclosure_settle: bool = _f(
+        True,
+        "enclosure_fill: unidentified cells that a loop closes only with narrow mouths (jumps "
+        "of the closest point shorter than 2 d_o, which no agent can pass) stop being targets: "
+        "an obstacle's inside or a notch too narrow to enter; never filled. false: targets",
+    )
     enclosure_max_gap: float = _f(
         2.0,
         "enclosure_fill: pooled boundary points of one obstacle at most this far apart (m) are "
@@ -1183,6 +1189,7 @@ EXTENSIONS_OFF: dict[str, Any] = {
     "recognition.share_boundary": False,
     "recognition.jump_test": False,
     "recognition.enclosure_fill": False,
+    "recognition.enclosure_settle": False,
     "recognition.edge_max_gap": math.inf,
     "recalc.progress_timeout": 0,
     "recalc.stuck_window": 0,

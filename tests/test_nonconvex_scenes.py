@@ -179,3 +179,41 @@ def test_a_narrow_notch_is_never_filled():
         assert not (team[notch] == -1).any()
     assert r.summary["fill_false_cells"] == 0
     assert (team[truth == -1] == -1).mean() > 0  # something was filled
+
+
+def test_cells_closed_off_by_narrow_mouths_stop_being_targets():
+    """U seed 5: the U's insides, open at notches no agent can enter, are settled, not chased.
+
+    Without settling the agents keep choosing never-identified cells inside the
+    U's (and hand them to each other by crossed swaps) while free area is left;
+    with it, no target is chosen in a settled cell, nothing settled is filled,
+    and the free cells an agent can sense all get identified.
+    """
+    cfg = scenes.config("U", 5).replace({"sim.t_max": 400.0})
+    sim = ds.Simulation(cfg, seed=5)
+    chosen_settled = []
+    for a in sim.agents:  # every target as it is set, against the cells settled then
+        set_target = a._set_target
+
+        def spy(target, reason, a=a, set_target=set_target):
+            if reason != "done" and a._settled_at(target):
+                chosen_settled.append((a.i, reason, target))
+            set_target(target, reason)
+
+        a._set_target = spy
+    r = sim.run()
+    assert not chosen_settled
+    truth = r.maps["truth"]
+    assert r.summary["fill_false_cells"] == 0
+    settled = [np.concatenate(list(a._settled.values())) for a in sim.agents if a._settled]
+    assert settled  # some agent closed a loop with a narrow mouth
+    for a, idx in zip((a for a in sim.agents if a._settled), settled, strict=True):
+        assert (truth.reshape(-1)[idx] == 1).sum() > 0  # a notch's free cells among them
+        assert not np.isin(idx, np.flatnonzero(a.filled)).any()  # never filled
+    free_known = r.summary["unreachable_free_cells"] + int(((r.maps["team"] != 0) & (truth == 1)).sum())
+    off = ds.run(cfg.replace({"recognition.enclosure_settle": False}), seed=5)
+    free_known_off = off.summary["unreachable_free_cells"] + int(
+        ((off.maps["team"] != 0) & (truth == 1)).sum()
+    )
+    total_free = int((truth == 1).sum())
+    assert total_free - free_known < 20 < total_free - free_known_off  # 640 free cells left off

@@ -70,7 +70,7 @@ from ..model.enclosure import (
     segment_cells,
     window_fill,
 )
-from ..model.infomap import OCCUPIED, UNIDENTIFIED, InformationMap
+from ..model.infomap import IDENTIFIED, OCCUPIED, UNIDENTIFIED, InformationMap
 from ..model.kernels import segment_occupied
 from ..model.recognition import (
     BoundaryStore,
@@ -221,7 +221,13 @@ class Agent:
         self.chords = ChordStore(rc.boundary_spacing)
         self._share_chords = world.n_obstacles <= CHORD_ID  # ids k + CHORD_ID fit 16 bits
         self._trail: dict[int, list[tuple[int, np.ndarray, np.ndarray]]] = {}
-        self._enclosed: dict[int, tuple[int, int]] = {}
+        self._enclosed: dict[int, tuple[int, int, int]] = {}
+        # Narrow mouths seen (recognition.enclosure_settle): per obstacle, the jumps of
+        # the closest point that were not concave corners and shorter than 2 d_o, and
+        # the flat indices of the cells they close off as targets ("settled").
+        self.mouths: dict[int, list[np.ndarray]] = {}
+        self._mouth_keys: dict[int, set[tuple[int, int, int, int]]] = {}
+        self._settled: dict[int, np.ndarray] = {}
         self._enclosure_logged: set[int] = set()
         self._evaluated: dict[int, int] = {}
         self._hull_logged: set[int] = set()
@@ -240,6 +246,7 @@ class Agent:
         self._anchor_t = 0.0  # ... since when (s)
         self._lapped = False  # the navigator reported a full lap since the last decision
         self._done = False
+        self._done_at: tuple[int, int] | None = None  # _target_state() when done
         procs = [self.sensing, self.controller, self.beacons, self.map_exchange, self.receive]
         if self._pooled and rc.share_boundary:
             procs.append(self.boundary_exchange)
@@ -439,11 +446,24 @@ class Agent:
                 np.array([s[1] for s in trail]), np.array([s[2] for s in trail]), r_s
             )
             if chord is None:
+                self._narrow_mouth(k, q1, q2)
                 continue
             a, b, c = chord
             if self.chords.add(k, np.array([a, b, c])):
                 length = math.hypot(*(b - a))
                 self._event("corner_chord", k, f"{length:.2f} m, corner ({c[0]:.2f}, {c[1]:.2f})")
+
+    def _narrow_mouth(self, k: int, a: np.ndarray, b: np.ndarray) -> None:
+        """Keep a jump a-b of obstacle k's closest point that no agent can pass (< 2 d_o)."""
+        if not self.cfg.recognition.enclosure_settle:
+            return
+        if math.hypot(*(b - a)) >= 2.0 * self.cfg.control.d_o:
+            return  # a bay an agent can enter: its cells stay targets
+        key = tuple(int(v) for v in np.floor(np.concatenate([a, b]) / self.chords.spacing))
+        keys = self._mouth_keys.setdefault(k, set())
+        if key not in keys:
+            keys.add(key)
+            self.mouths.setdefault(k, []).append(np.array([a, b]))
 
     def enclosure_fill(self) -> None:
         """Fill what the pooled boundary of each non-convex or irregular obstacle encloses.
@@ -461,7 +481,11 @@ class Agent:
         rc = self.cfg.recognition
         grid = self.world.grid
         for k in sorted((self._concave | self._irregular) & set(self.boundary.obstacles)):
-            key = (self.boundary.version.get(k, 0), self.chords.version.get(k, 0))
+            key = (
+                self.boundary.version.get(k, 0),
+                self.chords.version.get(k, 0),
+                len(self.mouths.get(k, ())),
+            )
             if self._enclosed.get(k) == key:
                 continue
             pts = self.boundary.points(k)
@@ -476,6 +500,11 @@ class Agent:
             cols = slice(max(int(c.min()) - 2, 0), min(int(c.max()) + 3, grid.nx))
             pockets = pocket_cells(grid, chords)
             cells = self._mark(window_fill(self.map.m, barrier, rows, cols, pockets))
+            if k in self.mouths:
+                mouths = np.array(self.mouths[k])
+                closed = barrier | segment_cells(pts[:0], mouths[:, 0], mouths[:, 1], grid)
+                settled = window_fill(self.map.m, closed, rows, cols, pockets)
+                self._settled[k] = np.flatnonzero(settled)
             if cells and k not in self._enclosure_logged:
                 self._enclosure_logged.add(k)
                 self._event("enclosure_fill", k, f"{cells} cells")
@@ -616,6 +645,8 @@ class Agent:
         that fires at every tick (e.g. too_close with nowhere else to go) cannot
         hide an agent that makes no progress.
         """
+        if self._done and self._done_at == self._target_state():
+            return  # nothing left to choose, and nothing changed since: hold position
         p = self.p
         neighbours = self.fresh_neighbours()
         if self.target is None:
@@ -629,7 +660,7 @@ class Agent:
         decision = targeting.check(
             p,
             self.target,
-            self.map.value_at(self.target),
+            self._target_value(),
             seconds(self.env.now - self.target_since),
             neighbours,
             self.cfg.sensing.r_s,
@@ -638,9 +669,21 @@ class Agent:
         if decision.reason is None:
             return
         if decision.swap_with is not None:
-            self._set_target(neighbours[decision.swap_with].target.copy(), decision.reason)
-            return
+            theirs = neighbours[decision.swap_with].target
+            if not self._avoids(theirs):
+                self._set_target(theirs.copy(), decision.reason)
+                return
+            # A swap would hand this agent a target it set aside or a settled cell:
+            # choose anew instead (both are excluded there), so avoided means avoided.
         self._choose(decision.reason, neighbours, decision.exclude)
+
+    def _avoids(self, q: np.ndarray) -> bool:
+        """Whether ``q`` lies in a set-aside target's disc still avoided, or in a settled cell."""
+        now = seconds(self.env.now)
+        radius = self.cfg.recalc.too_close_factor * self.cfg.sensing.r_s
+        if any(until > now and np.hypot(*(q - a)) < radius for a, until in self.aside):
+            return True
+        return self._settled_at(q)
 
     def _blocked(self, now: float) -> str | None:
         """Why the current target is out of reach, or None (not in the paper).
@@ -670,6 +713,41 @@ class Agent:
             return "stuck"
         return None
 
+    def _target_map(self) -> np.ndarray:
+        """The map targeting reads: the agent's, its settled cells counted as identified.
+
+        Settled cells (:meth:`enclosure_fill`, ``recognition.enclosure_settle``)
+        are closed off by narrow mouths: no sensing from where an agent can go
+        identifies them, so eq. (14) gives them no benefit. The map itself keeps
+        them unidentified.
+        """
+        if not self._settled:
+            return self.map.m
+        m = self.map.m.copy()
+        flat = m.reshape(-1)
+        for idx in self._settled.values():
+            flat[idx] = np.where(flat[idx] == UNIDENTIFIED, np.int8(IDENTIFIED), flat[idx])
+        return m
+
+    def _target_state(self) -> tuple[int, int]:
+        """What the choice of a target depends on beyond neighbours: map changes, settled cells."""
+        return self.map.changes, sum(len(v) for v in self._settled.values())
+
+    def _target_value(self) -> int:
+        """The target cell's value for the known criterion, a settled cell counting as known."""
+        value = self.map.value_at(self.target)
+        if value == UNIDENTIFIED and self._settled_at(self.target):
+            return IDENTIFIED
+        return value
+
+    def _settled_at(self, q: np.ndarray) -> bool:
+        """Whether the cell holding point ``q`` is settled (``recognition.enclosure_settle``)."""
+        if not self._settled:
+            return False
+        r, c = self.world.grid.cell_index(float(q[0]), float(q[1]))
+        i = r * self.world.grid.nx + c
+        return any(bool(np.isin(i, idx)) for idx in self._settled.values())
+
     def _set_aside(self) -> None:
         """Avoid the current target's disc for ``recalc.aside_time``."""
         now = seconds(self.env.now)
@@ -682,7 +760,7 @@ class Agent:
         pos = np.array([r.p for r in neighbours.values()]).reshape(-1, 2)
         previous = self.target if self.target is not None else self.p
         new = targeting.select(
-            self.map.m,
+            self._target_map(),
             self.world.grid,
             self.p,
             previous,
@@ -696,6 +774,7 @@ class Agent:
             new = self.p.copy()
             reason = "done"
         self._done = reason == "done"
+        self._done_at = self._target_state() if self._done else None
         self._set_target(new, reason)
 
     def _set_target(self, target: np.ndarray, reason: str) -> None:
