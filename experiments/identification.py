@@ -82,9 +82,7 @@ def family_run(job: tuple[str, int, dict]) -> dict:
     hit = ts.loc[ts["coverage"] >= 1.0 - unreachable / team.size - 1e-9, "t"]
     # The first time the team knew as many cells as there are determinable ones
     # (a lower bound if a fill also marked undeterminable cells: none did, see false_cells).
-    hit_det = ts.loc[
-        ts["coverage"] >= 1.0 - (unreachable + undeterminable) / team.size - 1e-9, "t"
-    ]
+    hit_det = ts.loc[ts["coverage"] >= 1.0 - (unreachable + undeterminable) / team.size - 1e-9, "t"]
     which = r.config.world.obstacles
     shape_convex = [ob.kind == "circle" or _convex(ob.vertices) for ob in which]
     recalls = [s[f"obstacle_{k}_recall"] for k in range(len(which))]

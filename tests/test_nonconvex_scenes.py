@@ -210,7 +210,9 @@ def test_cells_closed_off_by_narrow_mouths_stop_being_targets():
     for a, idx in zip((a for a in sim.agents if a._settled), settled, strict=True):
         assert (truth.reshape(-1)[idx] == 1).sum() > 0  # a notch's free cells among them
         assert not np.isin(idx, np.flatnonzero(a.filled)).any()  # never filled
-    free_known = r.summary["unreachable_free_cells"] + int(((r.maps["team"] != 0) & (truth == 1)).sum())
+    free_known = r.summary["unreachable_free_cells"] + int(
+        ((r.maps["team"] != 0) & (truth == 1)).sum()
+    )
     off = ds.run(cfg.replace({"recognition.enclosure_settle": False}), seed=5)
     free_known_off = off.summary["unreachable_free_cells"] + int(
         ((off.maps["team"] != 0) & (truth == 1)).sum()
