@@ -446,7 +446,9 @@ class Agent:
                 np.array([s[1] for s in trail]), np.array([s[2] for s in trail]), r_s
             )
             if chord is None:
-                self._narrow_mouth(k, q1, q2)
+                (_, _, q0), (_, _, q3) = trail[0], trail[3]
+                if np.array_equal(q0, q1) and np.array_equal(q2, q3):
+                    self._narrow_mouth(k, q1, q2)  # off one vertex onto another: a mouth
                 continue
             a, b, c = chord
             if self.chords.add(k, np.array([a, b, c])):
