@@ -672,20 +672,11 @@ class Agent:
             return
         if decision.swap_with is not None:
             theirs = neighbours[decision.swap_with].target
-            if not self._avoids(theirs):
+            if not self._settled_at(theirs):
                 self._set_target(theirs.copy(), decision.reason)
                 return
-            # A swap would hand this agent a target it set aside or a settled cell:
-            # choose anew instead (both are excluded there), so avoided means avoided.
+            # A swap would hand this agent a settled cell: choose anew instead.
         self._choose(decision.reason, neighbours, decision.exclude)
-
-    def _avoids(self, q: np.ndarray) -> bool:
-        """Whether ``q`` lies in a set-aside target's disc still avoided, or in a settled cell."""
-        now = seconds(self.env.now)
-        radius = self.cfg.recalc.too_close_factor * self.cfg.sensing.r_s
-        if any(until > now and np.hypot(*(q - a)) < radius for a, until in self.aside):
-            return True
-        return self._settled_at(q)
 
     def _blocked(self, now: float) -> str | None:
         """Why the current target is out of reach, or None (not in the paper).
