@@ -285,6 +285,12 @@ class RecalcConfig(_Section):
     too_close_factor: float = _f(
         1.0, "multiple of r_s for too_close (also the excluded disc)", *_nonneg
     )
+    too_close_memory: float = _f(
+        1.0,
+        "too_close: a neighbour's target disc it excluded stays excluded this long (s), so "
+        "two conflicts cannot send the agent back and forth at every tick; 0 = the paper",
+        *_nonneg,
+    )
     crossed: bool = _f(True, "swap targets with a neighbour when each is closer to the other's")
     period: float = _dur(
         0.0, "periodic fallback (s): recalculate at least this often; 0 = off", zero=True
@@ -1192,6 +1198,7 @@ EXTENSIONS_OFF: dict[str, Any] = {
     "recognition.enclosure_settle": False,
     "recognition.edge_max_gap": math.inf,
     "recalc.progress_timeout": 0,
+    "recalc.too_close_memory": 0,
     "recalc.stuck_window": 0,
     "circumnavigation.lap_release": False,
     "circumnavigation.leave_clear": False,

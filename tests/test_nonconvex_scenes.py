@@ -219,3 +219,21 @@ def test_cells_closed_off_by_narrow_mouths_stop_being_targets():
     )
     total_free = int((truth == 1).sum())
     assert total_free - free_known < 20 < total_free - free_known_off  # 640 free cells left off
+
+
+def test_too_close_memory_ends_a_flip_between_two_conflicts():
+    """U seed 23: two conflicts sent agent 0 back and forth between two targets at every tick.
+
+    With the paper's rule (memory 0) each too_close re-choice excludes only the
+    conflict of the moment; the discs excluded in the last second now stay
+    excluded, so the agent settles on a third target.
+    """
+    cfg = scenes.config("U", 23).replace({"sim.t_max": 300.0})
+
+    def worst_second(memory: float) -> int:
+        r = ds.run(cfg.replace({"recalc.too_close_memory": memory}), seed=23)
+        t = np.array([x.t for x in r.targets if x.reason == "too_close"])
+        return int(np.bincount(t.astype(int)).max()) if len(t) else 0
+
+    assert worst_second(0.0) >= 15  # a re-choice at most ticks of some second
+    assert worst_second(1.0) <= 3

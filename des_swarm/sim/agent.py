@@ -240,6 +240,8 @@ class Agent:
         self._seen_sides: set[int] = set()  # recognised polygons with every side sensed
         # Targets set aside (unreachable, stuck, lapped): (point, until when in s).
         self.aside: list[tuple[np.ndarray, float]] = []
+        # Neighbours' target discs too_close excluded lately: (point, until when in s).
+        self._conflicts: list[tuple[np.ndarray, float]] = []
         self._best_d = math.inf  # closest the agent has come to its target (m) ...
         self._best_t = 0.0  # ... and when it last came closer by progress_min (s)
         self._anchor = self.p.copy()  # stuck detector: where the agent was ...
@@ -676,7 +678,17 @@ class Agent:
                 self._set_target(theirs.copy(), decision.reason)
                 return
             # A swap would hand this agent a settled cell: choose anew instead.
-        self._choose(decision.reason, neighbours, decision.exclude)
+        exclude = decision.exclude
+        if decision.reason == targeting.TOO_CLOSE and self.cfg.recalc.too_close_memory > 0:
+            # Discs excluded by too_close in the last too_close_memory seconds stay
+            # excluded: with two conflicts the agent would otherwise flip between two
+            # targets at every tick (U seed 23: 531 flips in 50 s).
+            now = seconds(self.env.now)
+            until = now + self.cfg.recalc.too_close_memory
+            self._conflicts = [(q, u) for q, u in self._conflicts if u > now]
+            self._conflicts += [(q.copy(), until) for q in exclude]
+            exclude = tuple(q for q, _ in self._conflicts)
+        self._choose(decision.reason, neighbours, exclude)
 
     def _blocked(self, now: float) -> str | None:
         """Why the current target is out of reach, or None (not in the paper).
