@@ -286,9 +286,10 @@ class RecalcConfig(_Section):
         1.0, "multiple of r_s for too_close (also the excluded disc)", *_nonneg
     )
     too_close_memory: float = _f(
-        1.0,
+        0.0,
         "too_close: a neighbour's target disc it excluded stays excluded this long (s), so "
-        "two conflicts cannot send the agent back and forth at every tick; 0 = the paper",
+        "two conflicts cannot send the agent back and forth at every tick; 0 = the paper "
+        "(1 ends that flip, but completed fewer non-convex runs: docs/design.md)",
         *_nonneg,
     )
     crossed: bool = _f(True, "swap targets with a neighbour when each is closer to the other's")
@@ -1198,7 +1199,6 @@ EXTENSIONS_OFF: dict[str, Any] = {
     "recognition.enclosure_settle": False,
     "recognition.edge_max_gap": math.inf,
     "recalc.progress_timeout": 0,
-    "recalc.too_close_memory": 0,
     "recalc.stuck_window": 0,
     "circumnavigation.lap_release": False,
     "circumnavigation.leave_clear": False,
