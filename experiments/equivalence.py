@@ -4,6 +4,7 @@ Usage::
 
     python experiments/equivalence.py --before DIR [--seeds 30] [--t-max 200]
                                       [--old OLD.jsonl] [--new NEW.jsonl]
+                                      [--new-set KEY=VALUE ...] [--new-extensions-off]
 
 Runs the paper scenario (``sim.t_max`` = 200, stopping at full coverage) for
 seeds 0 .. seeds-1 with the package in DIR ("old") and with this checkout
@@ -12,6 +13,9 @@ time_to_coverage_99 and the coverage at 60 s, the paired difference new - old wi
 t-interval, and whether that interval holds 0 and lies within +-5 % of the
 old mean. A run that completed before 60 s has coverage 1 at 60 s.
 ``--old`` / ``--new`` reuse (or keep) the per-seed summaries as JSON lines.
+``--new-set`` overrides keys of the new code only, and ``--new-extensions-off``
+applies ``des_swarm.config.EXTENSIONS_OFF`` to it: to compare against old code
+that predates mechanisms added since, with those mechanisms switched off.
 """
 
 from __future__ import annotations
@@ -32,9 +36,10 @@ import json, sys
 import des_swarm as ds
 print("importing", ds.__file__, file=sys.stderr)
 out, n, t_max = sys.argv[1], int(sys.argv[2]), float(sys.argv[3])
+extra = json.loads(sys.argv[4]) if len(sys.argv) > 4 else {}
 with open(out, "w") as f:
     for s in range(n):
-        r = ds.run(ds.load(overrides={"sim.t_max": t_max}), seed=s)
+        r = ds.run(ds.load(overrides={"sim.t_max": t_max, **extra}), seed=s)
         summ = dict(r.summary)
         summ.pop("wall_time", None)
         cov = [row["coverage"] for row in r.timeseries if abs(row["t"] - 60.0) < 1e-9]
@@ -43,11 +48,15 @@ with open(out, "w") as f:
 """
 
 
-def summaries(path: Path, package: Path, seeds: int, t_max: float) -> list[dict]:
+def summaries(
+    path: Path, package: Path, seeds: int, t_max: float, overrides: dict | None = None
+) -> list[dict]:
     """Per-seed summaries, read from ``path`` or computed with ``package`` into it."""
     if not path.exists():
         env = dict(os.environ, PYTHONPATH=str(package))
         cmd = [sys.executable, "-c", WORKER, str(path.resolve()), str(seeds), str(t_max)]
+        if overrides:
+            cmd.append(json.dumps(overrides))
         # In the package's folder: ``python -c`` puts the working directory first on
         # sys.path, so run from anywhere else it would import whatever des_swarm is there.
         subprocess.run(cmd, env=env, check=True, cwd=package)
@@ -73,9 +82,20 @@ def main() -> None:
     ap.add_argument("--t-max", type=float, default=200.0)
     ap.add_argument("--old", type=Path, default=Path("equivalence_old.jsonl"))
     ap.add_argument("--new", type=Path, default=Path("equivalence_new.jsonl"))
+    ap.add_argument(
+        "--new-set", action="append", default=[], metavar="KEY=VALUE", help="new code only"
+    )
+    ap.add_argument(
+        "--new-extensions-off", action="store_true", help="new code with EXTENSIONS_OFF"
+    )
     args = ap.parse_args()
+    sys.path.insert(0, str(ROOT))
+    from des_swarm.config import EXTENSIONS_OFF, parse_overrides
+
+    extra = {**(EXTENSIONS_OFF if args.new_extensions_off else {})}
+    extra.update(parse_overrides(args.new_set))
     old = summaries(args.old, args.before, args.seeds, args.t_max)
-    new = summaries(args.new, ROOT, args.seeds, args.t_max)
+    new = summaries(args.new, ROOT, args.seeds, args.t_max, extra)
     if [o["seed"] for o in old] != [n["seed"] for n in new]:
         raise SystemExit("the two files do not hold the same seeds")
     k = len(old)
