@@ -110,6 +110,10 @@ def family_run(job: tuple[str, int, dict]) -> dict:
         "time_to_determinable": float(hit_det.iloc[0]) if done_det and len(hit_det) else None,
         "unreachable_free": unreachable,
         "undeterminable_inside": undeterminable,
+        # Unknown cells that are neither unreachable free nor undeterminable.
+        "left_determinable": round(
+            (1.0 - s["determinable_coverage"]) * (team.size - unreachable - undeterminable)
+        ),
         "recall_obstacle_min": min(
             (s[f"obstacle_{k}_recall"] for k in range(len(which))), default=1.0
         ),
@@ -215,7 +219,7 @@ def main() -> None:
             if len(failed):
                 print("\nnot completed:")
                 cols = ["family", "seed", "coverage", "unknown_free", "unknown_inside"]
-                cols += ["unreachable_free", "undeterminable_inside", "completed_determinable"]
+                cols += ["unreachable_free", "undeterminable_inside", "left_determinable"]
                 print(failed[cols + ["obstacles_left"]].to_string(index=False))
         return
     paths = args.scenarios or [str(HERE / "paper.toml")] + sorted(
