@@ -80,8 +80,9 @@ def family_run(job: tuple[str, int, dict]) -> dict:
     done_det = s["determinable_coverage"] >= 1.0
     ts = pd.DataFrame(r.timeseries)
     hit = ts.loc[ts["coverage"] >= 1.0 - unreachable / team.size - 1e-9, "t"]
-    # The first time the team knew as many cells as there are determinable ones
-    # (a lower bound if a fill also marked undeterminable cells: none did, see false_cells).
+    # The first time the team knew as many cells as there are determinable ones. An
+    # undeterminable cell known too (sensed from closer than d_o) counts as well, so
+    # this can come before every determinable cell is known: a lower bound.
     hit_det = ts.loc[ts["coverage"] >= 1.0 - (unreachable + undeterminable) / team.size - 1e-9, "t"]
     which = r.config.world.obstacles
     shape_convex = [ob.kind == "circle" or _convex(ob.vertices) for ob in which]

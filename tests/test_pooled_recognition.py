@@ -238,17 +238,20 @@ def test_the_jump_test_flags_a_notch_seen_only_from_outside():
     assert len(jumps) == 1 and abs(p[jumps[0]][0]) < 0.1  # at the notch's axis
 
 
+SQUARE_OUTLINE = np.array(
+    [[20 + t, 20] for t in np.arange(0, 20, 0.2)]
+    + [[40, 20 + t] for t in np.arange(0, 20, 0.2)]
+    + [[40 - t, 40] for t in np.arange(0, 20, 0.2)]
+    + [[20, 40 - t] for t in np.arange(0, 20, 0.2)]
+)
+"""A 20 m square's outline, a point every 0.2 m, as received boundary points."""
+
+
 def test_a_not_convex_flag_on_received_points_blocks_the_hull_fill_and_is_passed_on():
-    square = np.array(
-        [[20 + t, 20] for t in np.arange(0, 20, 0.2)]
-        + [[40, 20 + t] for t in np.arange(0, 20, 0.2)]
-        + [[40 - t, 40] for t in np.arange(0, 20, 0.2)]
-        + [[20, 40 - t] for t in np.arange(0, 20, 0.2)]
-    )
     # The hull fill alone: the enclosure fill (below) fills a closed outline of any shape.
     agent, env, _, channel = lone_agent(**{"recognition.enclosure_fill": False})
     env.run(until=ticks(0.05))
-    for payload in encode_boundary(0, square, float("inf"), not_convex=True):
+    for payload in encode_boundary(0, SQUARE_OUTLINE, float("inf"), not_convex=True):
         channel.inboxes[0].put(Message(BOUNDARY, 1, 0, payload, len(payload), env.now))
     env.run(until=env.now + ticks(2.0))
     assert not agent.filled.any()  # the same points unflagged fill the square's hull
@@ -258,15 +261,9 @@ def test_a_not_convex_flag_on_received_points_blocks_the_hull_fill_and_is_passed
 
 
 def test_a_closed_outline_flagged_not_convex_gets_the_enclosure_fill_not_the_hull_fill():
-    square = np.array(
-        [[20 + t, 20] for t in np.arange(0, 20, 0.2)]
-        + [[40, 20 + t] for t in np.arange(0, 20, 0.2)]
-        + [[40 - t, 40] for t in np.arange(0, 20, 0.2)]
-        + [[20, 40 - t] for t in np.arange(0, 20, 0.2)]
-    )
     agent, env, _, channel = lone_agent()
     env.run(until=ticks(0.05))
-    for payload in encode_boundary(0, square, float("inf"), not_convex=True):
+    for payload in encode_boundary(0, SQUARE_OUTLINE, float("inf"), not_convex=True):
         channel.inboxes[0].put(Message(BOUNDARY, 1, 0, payload, len(payload), env.now))
     env.run(until=env.now + ticks(2.0))
     kinds = {e.kind for e in agent.events}
