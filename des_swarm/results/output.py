@@ -240,7 +240,7 @@ def _clear_leftovers(out: Path) -> None:
 def write_run(
     result: Result,
     out: str | Path,
-    figures: Callable[[Result, Path], Any] | None = None,
+    figures: Callable[[Any, Path], Any] | None = None,
     replace: bool = True,
 ) -> Path:
     """Write a run's output directory (see the README for the files), all or nothing.
@@ -248,7 +248,8 @@ def write_run(
     Args:
         result: The run.
         out: The directory: new, empty, or an earlier run (replaced whole).
-        figures: Draws the run's figures into the directory, e.g.
+        figures: Draws the run's figures (given a :class:`~des_swarm.results.reader.RunData`
+            of the run) into the directory, e.g.
             :func:`des_swarm.viz.plotting.plot_run`; the figures live in a higher
             layer, so they are passed in (``des_swarm.write_run`` passes them).
         replace: Whether an earlier run in ``out`` may be replaced.
@@ -270,14 +271,17 @@ def write_run(
     return out
 
 
-def _write_files(result: Result, out: Path, figures: Callable[[Result, Path], Any] | None) -> None:
+def _write_files(result: Result, out: Path, figures: Callable[[Any, Path], Any] | None) -> None:
     made_by = provenance()
     cfg_text = f"# made by {describe(made_by)}\n" + result.config.to_toml()
     atomic_write(out / "config.toml", lambda f: f.write(cfg_text))
-    atomic_write(out / "timeseries.csv", _csv(timeseries_frame(result)))
-    atomic_write(out / "messages.csv", _csv(messages_frame(result)))
+    from .reader import RunData  # reader builds on this module
+
+    data = RunData.from_result(result)  # the frames the CSVs and the figures share
+    atomic_write(out / "timeseries.csv", _csv(data.timeseries))
+    atomic_write(out / "messages.csv", _csv(data.messages))
     atomic_write(out / "targets.csv", _csv(targets_frame(result)))
-    atomic_write(out / "events.csv", _csv(events_frame(result)))
+    atomic_write(out / "events.csv", _csv(data.events))
     atomic_write(out / "tracks.csv", _csv(tracks_frame(result)))
     atomic_write(out / "maps.npz", lambda f: np.savez_compressed(f, **result.maps), binary=True)
     if result.replay:
@@ -285,7 +289,7 @@ def _write_files(result: Result, out: Path, figures: Callable[[Result, Path], An
             out / "replay.npz", lambda f: np.savez_compressed(f, **result.replay), binary=True
         )
     if figures is not None:
-        figures(result, out)
+        figures(data, out)
     summary = _jsonable(result.summary) | {"provenance": made_by}
     atomic_write(out / "summary.json", lambda f: json.dump(summary, f, indent=2))
 

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import dataclasses
 import numbers
+import operator
 from typing import Any
 
 import numpy as np
@@ -38,9 +39,8 @@ TEXT_COLUMNS = ("reason", "detail", "kind", "outcome", "status", "error", "level
 
 def records_frame(records: list[Any], columns: tuple[str, ...]) -> pd.DataFrame:
     """A DataFrame of dataclass records, one row each, with nullable dtypes."""
-    frame = pd.DataFrame.from_records(
-        [dataclasses.astuple(r) for r in records], columns=list(columns)
-    )
+    row = operator.attrgetter(*columns)  # the fields are scalars: no astuple (a deep copy)
+    frame = pd.DataFrame.from_records([row(r) for r in records], columns=list(columns))
     return nullable(frame)
 
 

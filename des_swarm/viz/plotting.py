@@ -309,7 +309,7 @@ def plot_map(
         fig.legend(handles=handles, loc="lower center", ncol=ncol, fontsize=9)
         rows_of_key = -(-len(handles) // ncol)
         fig.tight_layout(rect=(0, 0.035 * rows_of_key, 1, 1))
-        _save(fig, file, bbox_inches="tight")
+        _save(fig, file)
 
 
 def _event_lines(ax: Axes, events: pd.DataFrame, kinds: tuple[str, ...] = ("recognised",)) -> None:
