@@ -454,6 +454,12 @@ class RecognitionConfig(_Section):
         "of the closest point shorter than 2 d_o, which no agent can pass) stop being targets: "
         "an obstacle's inside or a notch too narrow to enter; never filled. false: targets",
     )
+    chord_pocket_known: bool = _f(
+        True,
+        "enclosure_fill: a concave-corner jump whose corner lies farther than r_s from the "
+        "agent still gives a chord when every cell of the chord's pocket is identified on its "
+        "map (sensed by anyone); false: only a corner within r_s of the agent at the jump",
+    )
     enclosure_max_gap: float = _f(
         2.0,
         "enclosure_fill: pooled boundary points of one obstacle at most this far apart (m) are "
@@ -1197,6 +1203,7 @@ EXTENSIONS_OFF: dict[str, Any] = {
     "recognition.jump_test": False,
     "recognition.enclosure_fill": False,
     "recognition.enclosure_settle": False,
+    "recognition.chord_pocket_known": False,
     "recognition.edge_max_gap": math.inf,
     "recalc.progress_timeout": 0,
     "recalc.stuck_window": 0,

@@ -24,6 +24,7 @@ from des_swarm.model.enclosure import (
     enclosure_fill,
     enclosure_labels,
     pocket_cells,
+    pocket_known,
     proximity_cells,
     segment_cells,
     trace_cells,
@@ -334,6 +335,27 @@ def test_a_concave_corner_gives_its_chord_and_corner():
 def test_a_corner_beyond_sensing_range_gives_no_chord():
     p, q = corner_samples()
     assert corner_chord(p, q, r_s=9.5) is None  # the corner is 9.9 m away: pocket not sensed
+
+
+def test_a_corner_beyond_sensing_range_counts_once_its_pocket_is_identified():
+    """recognition.chord_pocket_known: the map, not one sample's disc, vouches for the pocket."""
+    p, q = corner_samples()
+    assert corner_chord(p, q, r_s=9.5) is None
+    chord = corner_chord(p, q, r_s=math.inf)  # the kite test skipped; every other test holds
+    assert chord is not None
+    g = world_of(((0.0, 0.0), (0.0, -15.0), (15.0, -15.0), (15.0, 0.0))).grid
+    pocket = pocket_cells(g, np.array(chord)[None])
+    assert pocket.sum() > 10
+    m = np.full(g.shape, UNIDENTIFIED, dtype=np.int8)
+    assert not pocket_known(m, g, chord)
+    m[pocket] = IDENTIFIED
+    assert pocket_known(m, g, chord)
+    r, c = np.argwhere(pocket)[len(np.argwhere(pocket)) // 2]
+    m[r, c] = UNIDENTIFIED  # one cell of the pocket nobody sensed
+    assert not pocket_known(m, g, chord)
+    p_away, q_away = p.copy(), q.copy()
+    p_away[[0, 1]], q_away[[0, 1]] = p[[1, 0]], q[[1, 0]]
+    assert corner_chord(p_away, q_away, r_s=math.inf) is None  # the other tests still apply
 
 
 def test_a_mouth_gives_no_chord():

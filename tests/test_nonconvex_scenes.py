@@ -160,6 +160,23 @@ def test_the_enclosure_fill_identifies_an_L_and_off_leaves_it_unidentified():
     assert off["obstacle_0_known"] < 1.0 and off["obstacle_1_known"] < 1.0  # insides left
 
 
+def test_a_corner_whose_jumps_fall_beyond_r_s_is_closed_by_the_known_pocket():
+    """Plus seed 23: every jump at one concave corner of obstacle 0 came from over r_s away.
+
+    With ``recognition.chord_pocket_known`` a chord there counts once its pocket
+    is identified on the finder's map, the loop closes and the plus is filled;
+    without it the inside stays unknown to the end. No fill marks a free cell.
+    """
+    cfg = scenes.config("plus", 23).replace({"sim.t_max": 400.0})
+    world = World(cfg.world)
+    inside = world.obstacle_cells() == 0
+    on = ds.run(cfg, seed=23)
+    off = ds.run(cfg.replace({"recognition.chord_pocket_known": False}), seed=23)
+    assert on.summary["fill_false_cells"] == 0 == off.summary["fill_false_cells"]
+    assert int((off.maps["team"][inside] == 0).sum()) > 100
+    assert int((on.maps["team"][inside] == 0).sum()) == 0
+
+
 def test_a_narrow_notch_is_never_filled():
     """U seed 2: both notches (4.8 and 4.4 m) are narrower than 2 d_o; their cells stay unfilled."""
     cfg = scenes.config("U", 2).replace({"sim.t_max": 250.0})

@@ -174,7 +174,8 @@ def corner_chord(
       intersection, before the jump and away from it after;
     - the kite p[2], q[1], C, q[2] lies within ``r_s`` of p[2], so every
       cell of the pocket between the chord and C was sensed (identified,
-      never filled).
+      never filled). ``r_s = inf`` skips this test (the caller then asks its
+      map, :func:`pocket_known`).
 
     A jump off a vertex (the closest point fixed while the agent goes round
     it: the mouth of a bay or a notch) fails the first test, and its chord is
@@ -235,6 +236,18 @@ def window_fill(
     if exclude is not None:
         out &= ~exclude
     return out
+
+
+def pocket_known(m: np.ndarray, grid: Grid, chord: tuple[np.ndarray, ...]) -> bool:
+    """Whether every cell of a chord's pocket (:func:`pocket_cells`) is identified on ``m``.
+
+    The test that replaces :func:`corner_chord`'s kite when the corner lies
+    farther than r_s from the jump: the pocket is free space for a true
+    corner, and sensed by whoever identified it, so no fill can claim a
+    free cell there (``recognition.chord_pocket_known``; docs/design.md).
+    """
+    pocket = pocket_cells(grid, np.asarray(chord, dtype=float).reshape(1, 3, 2))
+    return not bool((m[pocket] == UNIDENTIFIED).any())
 
 
 def pocket_cells(grid: Grid, chords: np.ndarray) -> np.ndarray:

@@ -66,6 +66,7 @@ from ..model.enclosure import (
     ChordStore,
     corner_chord,
     pocket_cells,
+    pocket_known,
     proximity_cells,
     segment_cells,
     window_fill,
@@ -428,7 +429,10 @@ class Agent:
         jumped between the middle two (it moved farther than the agent,
         :func:`jump_shows_concave`). The chord of a concave corner goes into
         :attr:`chords` with its corner, shared like boundary points; the chord
-        of a mouth is never kept (``recognition.enclosure_fill``).
+        of a mouth is never kept (``recognition.enclosure_fill``). A corner
+        whose pocket reaches farther than r_s from the sample at the jump
+        counts when every cell of the pocket is identified on this agent's map
+        (``recognition.chord_pocket_known``).
         """
         p = self.p.copy()
         r_s = self.cfg.sensing.r_s
@@ -444,9 +448,12 @@ class Agent:
             (_, p1, q1), (_, p2, q2) = trail[1], trail[2]
             if not jump_shows_concave(p1, q1, p2, q2):
                 continue
-            chord = corner_chord(
-                np.array([s[1] for s in trail]), np.array([s[2] for s in trail]), r_s
-            )
+            ps, qs = np.array([s[1] for s in trail]), np.array([s[2] for s in trail])
+            chord = corner_chord(ps, qs, r_s)
+            if chord is None and self.cfg.recognition.chord_pocket_known:
+                chord = corner_chord(ps, qs, math.inf)  # the corner beyond r_s of this sample
+                if chord is not None and not pocket_known(self.map.m, self.world.grid, chord):
+                    chord = None
             if chord is None:
                 (_, _, q0), (_, _, q3) = trail[0], trail[3]
                 if np.array_equal(q0, q1) and np.array_equal(q2, q3):
