@@ -7,10 +7,10 @@ Usage::
 
 Simulates the ``large`` scenario (200 m x 200 m, seven obstacles) with the
 given team (``agents.start_separation`` 4 m so 100 agents fit), writes it
-without figures, then draws ``map.png``, ``coverage.png`` and
-``comm_timeline.png`` from the directory and prints the seconds and the
-pixel size of each. A benchmark, not a test: compare numbers from one
-machine, one run.
+without figures (timed: the CSVs, the maps and the summary), then draws
+``map.png``, ``coverage.png`` and ``comm_timeline.png`` from the directory
+and prints the seconds and the pixel size of each. A benchmark, not a test:
+compare numbers from one machine, one run.
 """
 
 from __future__ import annotations
@@ -51,9 +51,13 @@ def main() -> int:
             },
         )
         t0 = time.perf_counter()
-        ds.write_run(ds.run(cfg, seed=0), run_dir, figures=False)
+        result = ds.run(cfg, seed=0)
         wall = time.perf_counter() - t0
         print(f"simulated {args.agents} agents for {args.t_max:g} s in {wall:.1f} s")
+        t0 = time.perf_counter()
+        ds.write_run(result, run_dir, figures=False)
+        wall = time.perf_counter() - t0
+        print(f"write_run without figures: {wall:.2f} s ({len(result.messages)} message records)")
     out = args.out or run_dir
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
