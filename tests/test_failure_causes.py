@@ -43,10 +43,19 @@ U_SHAPE = [(-18, -18), (18, -18), (18, 18), (3, 18), (3, -2), (-3, -2), (-3, 18)
 
 
 def test_an_L_is_closed_by_its_corner_chord():
-    closed, deep, chords = closure(world(L_SHAPE))
+    w = world(L_SHAPE)
+    closed, deep, chords = closure(w)
     assert chords == 1
     assert deep.any()  # there are inside cells no agent can sense
     assert (deep & ~closed).sum() == 0  # and the measurable boundary encloses every one
+    # Without the chord the points alone leave the corner open: nothing is enclosed.
+    points = fc.measurable_points(
+        w, fc.reachable_positions(w, D_O, np.array([[-40.0, -40.0]]), 2), R_S
+    )[0]
+    g = w.grid
+    bare = fc.window_fill(np.zeros(g.shape, dtype=np.int8), fc.proximity_cells(points, g, GAP),
+                          slice(0, g.ny), slice(0, g.nx))  # fmt: skip
+    assert not (bare & deep).any()
 
 
 @pytest.mark.parametrize("turn", [False, True])
