@@ -4,7 +4,7 @@ Usage: python experiments/identification.py [SCENARIO.toml ...] [--seeds 5] [--t
        [--set KEY=VALUE ...] [--workers 2]
        python experiments/identification.py --families paper,convex,crowded,near_walls
        [--seeds 10] [--first-seed 0] [--t-max 400] [--set KEY=VALUE ...] [--workers 2]
-       [--csv rows.csv]
+       [--csv rows.csv] [--extent 100] [--nonconvex 2] [--convex 2]
 
 With ``--families`` (names from ``experiments/scenes.py``, or the non-convex
 ``L, U, T, plus, star, blob, mixed`` of ``experiments/nonconvex_scenes.py``),
@@ -48,10 +48,16 @@ import nonconvex_scenes  # noqa: E402
 import scenes  # noqa: E402
 
 
-def scene_data(family: str, seed: int) -> dict:
-    """Scenario data of a family of ``experiments/scenes.py`` or ``nonconvex_scenes.py``."""
+def scene_data(family: str, seed: int, **size) -> dict:
+    """Scenario data of a family of ``experiments/scenes.py`` or ``nonconvex_scenes.py``.
+
+    ``size`` (``extent``, ``nonconvex``, ``convex``) goes to
+    :func:`nonconvex_scenes.scenario`; the convex families have one size.
+    """
     if family in nonconvex_scenes.FAMILIES:
-        return nonconvex_scenes.scenario(family, seed)
+        return nonconvex_scenes.scenario(family, seed, **size)
+    if size:
+        raise SystemExit(f"--extent, --nonconvex and --convex apply to {nonconvex_scenes.FAMILIES}")
     return scenes.scene(family, seed)
 
 
@@ -60,15 +66,15 @@ def _convex(vertices) -> bool:
     return is_convex(v if signed_area(v) > 0 else v[::-1])
 
 
-def family_run(job: tuple[str, int, dict]) -> dict:
+def family_run(job: tuple[str, int, dict, int, dict]) -> dict:
     """Run a fresh scene of one family with one seed; one row.
 
     Completion counts the reachable cells: every cell but the free ones no
     agent can sense (``des_swarm.model.reachability``; none in the convex
     families, whose generators reject such scenes).
     """
-    family, seed, overrides, offset = job
-    cfg = from_dict(scene_data(family, seed)).replace(overrides)
+    family, seed, overrides, offset, size = job
+    cfg = from_dict(scene_data(family, seed, **size)).replace(overrides)
     r = ds.run(cfg, seed=seed + offset)
     s = r.summary
     team, truth = r.maps["team"], r.maps["truth"]
@@ -204,12 +210,24 @@ def main() -> None:
         default=0,
         help="with --families: run seed = scene seed + this (other starts, same scenes)",
     )
+    ap.add_argument("--extent", type=float, help="non-convex families: side of the area (m)")
+    ap.add_argument("--nonconvex", type=int, help="non-convex families: non-convex obstacles")
+    ap.add_argument("--convex", type=int, help="non-convex families: convex obstacles")
     args = ap.parse_args()
     if args.families:
         fams = args.families.split(",")
         overrides = {"sim.t_max": args.t_max, **parse_overrides(args.overrides)}
         seeds = range(args.first_seed, args.first_seed + args.seeds)
-        jobs = [(f, seed, overrides, args.start_offset) for f in fams for seed in seeds]
+        size = {
+            k: v
+            for k, v in (
+                ("extent", args.extent),
+                ("nonconvex", args.nonconvex),
+                ("convex", args.convex),
+            )
+            if v is not None
+        }
+        jobs = [(f, seed, overrides, args.start_offset, size) for f in fams for seed in seeds]
         with ProcessPoolExecutor(args.workers) as pool:
             df = pd.DataFrame(list(pool.map(family_run, jobs)))
         if args.csv:
