@@ -409,10 +409,11 @@ class RecognitionConfig(_Section):
         *_pos,
     )
     hull_max_gap: float = _f(
-        6.0,
+        2.0,
         "hull_fill: fill only when no hull side has a stretch longer than this (m) without a "
-        "sensed point (an open trace, or the mouth of a bay), unless another obstacle's "
-        "boundary or the area's edge lies within 2 d_o of it; inf = the convex hull always",
+        "sensed point (an open trace, or the mouth of a bay or a notch: keep it below the "
+        "narrowest notch, as enclosure_max_gap), unless another obstacle's boundary or the "
+        "area's edge lies within 2 d_o of it; inf = the convex hull always",
         *_pos,
         inf=True,
     )
