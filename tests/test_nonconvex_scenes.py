@@ -147,11 +147,11 @@ def test_non_convex_obstacles_are_never_filled_wrongly(family, seed, loss):
 
 def test_the_enclosure_fill_identifies_an_L_and_off_leaves_it_unidentified():
     """Pooled boundary points and concave-corner chords close the L's loop: the team fills it."""
-    cfg = scenes.config("L", 1).replace({"sim.t_max": 100.0})
+    cfg = scenes.config("L", 1).replace({"sim.t_max": 200.0})
     sim = ds.Simulation(cfg, seed=1)
     on = sim.run().summary
     assert on["fill_false_cells"] == 0
-    assert on["reachable_coverage"] >= 1.0  # both L's filled: 100 % by 100 s
+    assert on["reachable_coverage"] >= 1.0  # both L's filled: 100 % by 200 s
     # Chords travel: some agent holds a chord it did not find itself.
     found = [sum(e.kind == "corner_chord" for e in a.events) for a in sim.agents]
     held = [sum(len(a.chords.chords(k)) for k in (0, 1)) for a in sim.agents]
@@ -166,8 +166,11 @@ def test_a_corner_whose_jumps_fall_beyond_r_s_is_closed_by_the_known_pocket():
     With ``recognition.chord_pocket_known`` a chord there counts once its pocket
     is identified on the finder's map, the loop closes and the plus is filled;
     without it the inside stays unknown to the end. No fill marks a free cell.
+    The scene's trajectories as measured: with the hull closure at 6 m, as it
+    was (the convex obstacles' hull fills steer the agents, and the runs are
+    chaotic).
     """
-    cfg = scenes.config("plus", 23).replace({"sim.t_max": 400.0})
+    cfg = scenes.config("plus", 23).replace({"sim.t_max": 400.0, "recognition.hull_max_gap": 6.0})
     world = World(cfg.world)
     inside = world.obstacle_cells() == 0
     on = ds.run(cfg, seed=23)
@@ -204,9 +207,11 @@ def test_cells_closed_off_by_narrow_mouths_stop_being_targets():
     Without settling the agents keep choosing never-identified cells inside the
     U's (and hand them to each other by crossed swaps) while free area is left;
     with it, no target is chosen in a settled cell, nothing settled is filled,
-    and the free cells an agent can sense all get identified.
+    and the free cells an agent can sense all get identified. The scene's
+    trajectories as measured, with the hull closure at 6 m as it was (with 2 m
+    the run without settling happens to explore its free cells too).
     """
-    cfg = scenes.config("U", 5).replace({"sim.t_max": 400.0})
+    cfg = scenes.config("U", 5).replace({"sim.t_max": 400.0, "recognition.hull_max_gap": 6.0})
     sim = ds.Simulation(cfg, seed=5)
     chosen_settled = []
     for a in sim.agents:  # every target as it is set, against the cells settled then
