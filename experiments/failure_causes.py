@@ -45,7 +45,7 @@ import des_swarm as ds
 from des_swarm.config import from_dict, parse_overrides
 from des_swarm.model.enclosure import proximity_cells, segment_cells, window_fill
 from des_swarm.model.polygons import signed_area
-from des_swarm.model.reachability import CHUNK, reachable_cells, unsensable_in
+from des_swarm.model.reachability import CHUNK, reachable_in, unsensable_in
 from des_swarm.model.world import WALL, World
 
 HERE = Path(__file__).parent
@@ -56,22 +56,17 @@ import nonconvex_scenes  # noqa: E402
 def reachable_positions(world: World, d_o: float, starts: np.ndarray, lattice: int) -> np.ndarray:
     """Points (k, 2) of a lattice ``lattice`` x ``lattice`` per cell, clearance >= d_o.
 
-    Taken in and next to the reachable cells (``reachable_cells`` from the
-    agents' start cells), so the region is the agents' and the lattice is
+    Taken in and next to the reachable cells (``reachable_in`` from the
+    agents' start positions), so the region is the agents' and the lattice is
     finer than the cells.
     """
     from scipy import ndimage
 
     g = world.grid
-    centres = g.centres()
-    chunks = np.array_split(centres, max(1, len(centres) // CHUNK))
-    clearance = np.concatenate([world.clearance(c) for c in chunks]).reshape(g.shape)
-    rows, cols = g.cell_of(np.asarray(starts, dtype=float))
-    reach = reachable_cells(world.truth, g.cell, d_o, clearance, np.column_stack([rows, cols]))
-    near = ndimage.binary_dilation(reach)
+    near = ndimage.binary_dilation(reachable_in(world, d_o, starts))
     off = (np.arange(lattice) + 0.5) / lattice - 0.5
     ox, oy = np.meshgrid(off, off)
-    q = centres[near.ravel()][:, None, :] + g.cell * np.column_stack([ox.ravel(), oy.ravel()])
+    q = g.centres()[near.ravel()][:, None, :] + g.cell * np.column_stack([ox.ravel(), oy.ravel()])
     q = q.reshape(-1, 2)
     cl = np.concatenate([world.clearance(c) for c in np.array_split(q, max(1, len(q) // CHUNK))])
     return q[cl >= d_o]

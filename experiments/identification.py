@@ -56,8 +56,6 @@ def scene_data(family: str, seed: int, **size) -> dict:
     """
     if family in nonconvex_scenes.FAMILIES:
         return nonconvex_scenes.scenario(family, seed, **size)
-    if size:
-        raise SystemExit(f"--extent, --nonconvex and --convex apply to {nonconvex_scenes.FAMILIES}")
     return scenes.scene(family, seed)
 
 
@@ -227,6 +225,8 @@ def main() -> None:
             )
             if v is not None
         }
+        if size and not set(fams) <= set(nonconvex_scenes.FAMILIES):
+            ap.error(f"--extent, --nonconvex and --convex apply to {nonconvex_scenes.FAMILIES}")
         jobs = [(f, seed, overrides, args.start_offset, size) for f in fams for seed in seeds]
         with ProcessPoolExecutor(args.workers) as pool:
             df = pd.DataFrame(list(pool.map(family_run, jobs)))

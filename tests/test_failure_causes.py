@@ -27,13 +27,14 @@ def world(vertices) -> World:
     return World(WorldConfig(x_range=(-50, 50), y_range=(-50, 50), cell_size=1.0, obstacles=(ob,)))
 
 
-def closure(w: World) -> tuple[np.ndarray, np.ndarray, int]:
+def closure(w: World) -> tuple[np.ndarray, np.ndarray, int, np.ndarray]:
+    """(inside cells closed, inside cells no agent can sense, corner chords, measurable points)."""
     starts = np.array([[-40.0, -40.0]])
     positions = fc.reachable_positions(w, D_O, starts, lattice=2)
     points = fc.measurable_points(w, positions, R_S)[0]
     closed, chords = fc.measurable_closure(w, 0, positions, points, GAP, R_S)
     inside = w.obstacle_cells() == 0
-    return closed & inside, inside & unsensable_in(w, D_O, R_S, starts), chords
+    return closed & inside, inside & unsensable_in(w, D_O, R_S, starts), chords, points
 
 
 # An L: 30 m arms, 16 m thick; one concave corner, which an agent at d_o sees within r_s.
@@ -44,14 +45,11 @@ U_SHAPE = [(-18, -18), (18, -18), (18, 18), (3, 18), (3, -2), (-3, -2), (-3, 18)
 
 def test_an_L_is_closed_by_its_corner_chord():
     w = world(L_SHAPE)
-    closed, deep, chords = closure(w)
+    closed, deep, chords, points = closure(w)
     assert chords == 1
     assert deep.any()  # there are inside cells no agent can sense
     assert (deep & ~closed).sum() == 0  # and the measurable boundary encloses every one
     # Without the chord the points alone leave the corner open: nothing is enclosed.
-    points = fc.measurable_points(
-        w, fc.reachable_positions(w, D_O, np.array([[-40.0, -40.0]]), 2), R_S
-    )[0]
     g = w.grid
     bare = fc.window_fill(np.zeros(g.shape, dtype=np.int8), fc.proximity_cells(points, g, GAP),
                           slice(0, g.ny), slice(0, g.nx))  # fmt: skip
@@ -64,5 +62,5 @@ def test_a_narrow_notch_leaves_its_walls_open(turn):
     if turn:  # either orientation, any rotation
         c, s = np.cos(0.4), np.sin(0.4)
         v = v[::-1] @ np.array([[c, -s], [s, c]]).T
-    closed, deep, _ = closure(world(v))
+    closed, deep, _, _ = closure(world(v))
     assert (deep & ~closed).sum() > 50  # the block round the notch: the notch leaks it

@@ -259,3 +259,14 @@ def test_too_close_memory_ends_a_flip_between_two_conflicts():
 
     assert worst_second(0.0) >= 15  # a re-choice at most ticks of some second
     assert worst_second(1.0) <= 3
+
+
+def test_a_hull_fill_leaves_a_narrow_notch_of_a_large_scene_alone():
+    """U seed 100 on 200 m (6 non-convex, 4 convex obstacles), 10 agents: by 60 s a hull
+    fill had closed a U across its 4.8 m notch from points traced on both sides of it."""
+    cfg = scenes.config("U", 100, 200.0, nonconvex=6, convex=4).replace(
+        {"sim.t_max": 60.0, "agents.count": 10}
+    )
+    assert ds.run(cfg, seed=100).summary["fill_false_cells"] == 0
+    old = cfg.replace({"recognition.hull_max_gap": 6.0})
+    assert ds.run(old, seed=100).summary["fill_false_cells"] > 50

@@ -17,7 +17,6 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-import des_swarm as ds
 from des_swarm.clock import ticks
 from des_swarm.comm.messages import BOUNDARY, Message, decode_boundary, encode_boundary
 from des_swarm.config import ObstacleSpec, WorldConfig
@@ -309,7 +308,7 @@ def test_a_narrow_notch_mouth_is_a_gap_of_the_hull_and_stops_its_fill():
     closure test can refuse the hull: the mouth is a 4.8 m stretch of a hull
     side without a point. ``recognition.hull_max_gap`` = 2 m (the default,
     the enclosure fill's narrowest notch) refuses it; the old 6 m did not
-    (a 200 m scene filled such a notch's free cells: test below).
+    (a 200 m scene filled such a notch's free cells: tests/test_nonconvex_scenes.py).
     """
     u = np.array([(0, 0), (28.8, 0), (28.8, 25), (16.8, 25), (16.8, 12), (12, 12), (12, 25),
                   (0, 25)], float)  # fmt: skip
@@ -325,20 +324,3 @@ def test_a_narrow_notch_mouth_is_a_gap_of_the_hull_and_stops_its_fill():
     assert not convex_evidence(pts, 0.05, 2.0)
     # The cluster exception still accepts a gap that another obstacle faces within 2 d_o.
     assert convex_evidence(pts, 0.05, 2.0, blockers=np.array([[14.4, 30.0]]), block_dist=12.0)
-
-
-def test_a_hull_fill_leaves_a_narrow_notch_of_a_large_scene_alone():
-    """U seed 100 on 200 m (6 non-convex, 4 convex obstacles), 10 agents: by 60 s a hull
-    fill had closed a U across its 4.8 m notch from points traced on both sides of it."""
-    import importlib.util
-
-    path = Path(__file__).parents[1] / "experiments" / "nonconvex_scenes.py"
-    spec = importlib.util.spec_from_file_location("nonconvex_scenes", path)
-    scenes = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(scenes)
-    cfg = scenes.config("U", 100, 200.0, nonconvex=6, convex=4).replace(
-        {"sim.t_max": 60.0, "agents.count": 10}
-    )
-    assert ds.run(cfg, seed=100).summary["fill_false_cells"] == 0
-    old = cfg.replace({"recognition.hull_max_gap": 6.0})
-    assert ds.run(old, seed=100).summary["fill_false_cells"] > 50

@@ -162,6 +162,21 @@ def unsensable_in(
 
     Arguments as :func:`unreachable_free_in`.
     """
+    clearance, cells = _exact(world, starts)
+    return unsensable_cells(world.truth, world.grid.cell, d_o, r_s, clearance, cells)
+
+
+def reachable_in(world: World, d_o: float, starts: np.ndarray | None = None) -> np.ndarray:
+    """:func:`reachable_cells` of a world, with its exact cell-centre clearances.
+
+    Arguments as :func:`unreachable_free_in`, without r_s.
+    """
+    clearance, cells = _exact(world, starts)
+    return reachable_cells(world.truth, world.grid.cell, d_o, clearance, cells)
+
+
+def _exact(world: World, starts: np.ndarray | None) -> tuple[np.ndarray, np.ndarray | None]:
+    """The exact clearance of every cell centre (grid shape), and the start cells (k, 2)."""
     g = world.grid
     centres = g.centres()
     chunks = np.array_split(centres, max(1, len(centres) // CHUNK))  # bounded memory
@@ -170,4 +185,4 @@ def unsensable_in(
     if starts is not None:
         rows, cols = g.cell_of(np.asarray(starts, dtype=float))
         cells = np.column_stack([rows, cols])
-    return unsensable_cells(world.truth, g.cell, d_o, r_s, clearance, cells)
+    return clearance, cells
