@@ -238,8 +238,8 @@ def test_hull_depth_and_gaps_match_the_array_formulas(kind):
             on = np.abs(inside[:, j]) <= tol
             t = np.sort(np.r_[0.0, length[j], np.clip(along[on, j], 0.0, length[j])])
             want.extend(
-                hull[j] + e[j] * (t[g] + 0.5 * (t[g + 1] - t[g])) / length[j]
+                np.r_[hull[j] + e[j] * t[g] / length[j], hull[j] + e[j] * t[g + 1] / length[j]]
                 for g in np.flatnonzero(np.diff(t) > gap)
             )
         got = kernels.hull_gaps(pts, hull, e, length, tol, gap)
-        np.testing.assert_array_equal(got, np.array(want).reshape(-1, 2))
+        np.testing.assert_allclose(got, np.array(want).reshape(-1, 4), rtol=0, atol=1e-12)

@@ -270,3 +270,11 @@ def test_a_hull_fill_leaves_a_narrow_notch_of_a_large_scene_alone():
     assert ds.run(cfg, seed=100).summary["fill_false_cells"] == 0
     old = cfg.replace({"recognition.hull_max_gap": 6.0})
     assert ds.run(old, seed=100).summary["fill_false_cells"] > 50
+
+
+def test_a_hull_side_whose_middle_alone_faces_a_neighbour_is_not_closed():
+    """L seed 66: at 2 s a hull fill spanned the V-shaped L's two arm tips. That 26 m side had
+    no sensed point, and only its middle lies within 2 d_o of the other L; 33 free cells
+    were filled when the cluster exception tested the midpoint alone."""
+    cfg = scenes.config("L", 66).replace({"sim.t_max": 20.0})
+    assert ds.run(cfg, seed=66).summary["fill_false_cells"] == 0

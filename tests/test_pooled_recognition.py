@@ -27,6 +27,7 @@ from des_swarm.model.recognition import (
     arc_circle,
     convex_evidence,
     edges_observed,
+    faced_along,
     hull_cells,
     jump_shows_concave,
     shows_concave,
@@ -324,3 +325,26 @@ def test_a_narrow_notch_mouth_is_a_gap_of_the_hull_and_stops_its_fill():
     assert not convex_evidence(pts, 0.05, 2.0)
     # The cluster exception still accepts a gap that another obstacle faces within 2 d_o.
     assert convex_evidence(pts, 0.05, 2.0, blockers=np.array([[14.4, 30.0]]), block_dist=12.0)
+
+
+def test_the_cluster_exception_needs_the_whole_unsampled_stretch_faced():
+    """A V-shaped obstacle (fresh L seed 66) with its outside traced and its open side never
+    sensed: the hull side across the arm tips is a 26 m stretch without a point.
+
+    A neighbour facing only its middle (9.3 m from the midpoint, 15.5 m from the
+    tips, 2 d_o = 12 m) must not close it; a neighbour along the whole side does.
+    """
+    v = np.array([(0.06, 32.438), (-20.603, 11.969), (-14.063, 5.368), (-0.002, 19.298),
+                  (11.978, 7.205), (18.579, 13.745)])  # fmt: skip
+    traced = [(4, 5), (5, 0), (0, 1), (1, 2)]  # the outside, tip to tip
+    pts = np.concatenate([np.linspace(v[i], v[j], 200) for i, j in traced])
+    assert not convex_evidence(pts, 0.05, 2.0)
+    middle = np.array([[-1.0, -3.0]])
+    assert np.hypot(*(middle[0] - (v[2] + v[4]) / 2)) < 12.0 < np.hypot(*(middle[0] - v[2]))
+    assert not convex_evidence(pts, 0.05, 2.0, blockers=middle, block_dist=12.0)
+    row = np.column_stack([np.linspace(-16.0, 14.0, 61), np.full(61, -3.0)])
+    assert convex_evidence(pts, 0.05, 2.0, blockers=row, block_dist=12.0)
+    # The area's edge counts along the whole stretch too.
+    bounds = np.array([[-50.0, -4.0], [50.0, 50.0]])
+    assert faced_along(v[2], v[4], None, 12.0, bounds)
+    assert not faced_along(v[2], v[4], None, 8.0, bounds)  # the tip at y = 7.2 is 11.2 m away

@@ -796,11 +796,12 @@ def hull_depth(points, hull, e, length):
 
 @njit(cache=True)
 def hull_gaps(points, hull, e, length, tol, max_gap):
-    """Midpoints of the stretches longer than ``max_gap`` of each hull side without a point.
+    """The stretches longer than ``max_gap`` of each hull side without a point: (k, 4) ends.
 
     A side's points are those within ``tol`` of its line, placed along it
     (clipped to the side) with its two ends; in side order, then along each
-    side, as ``recognition.convex_evidence`` visits them.
+    side, as ``recognition.convex_evidence`` visits them. Row k holds the
+    stretch's two ends, ``(x0, y0, x1, y1)``.
     """
     n, h = points.shape[0], hull.shape[0]
     out = []
@@ -818,14 +819,13 @@ def hull_gaps(points, hull, e, length, tol, max_gap):
                 m += 1
         t = np.sort(t[:m])
         for g in range(m - 1):
-            gap = t[g + 1] - t[g]
-            if gap > max_gap:
-                s = t[g] + 0.5 * gap
-                out.append(
-                    (hull[j, 0] + e[j, 0] * s / length[j], hull[j, 1] + e[j, 1] * s / length[j])
-                )
-    mids = np.empty((len(out), 2))
+            if t[g + 1] - t[g] > max_gap:
+                out.append((j, t[g], t[g + 1]))
+    ends = np.empty((len(out), 4))
     for k in range(len(out)):
-        mids[k, 0] = out[k][0]
-        mids[k, 1] = out[k][1]
-    return mids
+        j, s0, s1 = out[k]
+        ends[k, 0] = hull[j, 0] + e[j, 0] * s0 / length[j]
+        ends[k, 1] = hull[j, 1] + e[j, 1] * s0 / length[j]
+        ends[k, 2] = hull[j, 0] + e[j, 0] * s1 / length[j]
+        ends[k, 3] = hull[j, 1] + e[j, 1] * s1 / length[j]
+    return ends

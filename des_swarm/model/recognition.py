@@ -768,10 +768,11 @@ def convex_evidence(
     with no stretch longer than ``max_gap`` free of points (a longer stretch
     is either boundary not yet seen, or a chord across a bay whose inside the
     hull would wrongly claim). A longer stretch is accepted when something
-    that keeps agents away faces it: its midpoint lies within ``block_dist``
-    of a ``blockers`` point (the sensed boundary of another obstacle) or of
-    the area's edge ``bounds`` ((2, 2): lower-left, upper-right), as in a
-    cluster whose gaps no agent can enter.
+    that keeps agents away faces it along its whole length: every point of
+    it lies within ``block_dist`` of a ``blockers`` point (the sensed
+    boundary of another obstacle) or of the area's edge ``bounds`` ((2, 2):
+    lower-left, upper-right), as in a cluster whose gaps no agent can enter
+    (:func:`faced_along`).
     """
     sides = _hull_sides(points)
     if sides is None:
@@ -781,8 +782,8 @@ def convex_evidence(
         return False
     if not np.isfinite(max_gap):
         return True
-    for mid in hull_gaps(pts, *sides, float(concave_tol), float(max_gap)):
-        if not _faced(mid, blockers, block_dist, bounds):
+    for ends in hull_gaps(pts, *sides, float(concave_tol), float(max_gap)):
+        if not faced_along(ends[:2], ends[2:], blockers, block_dist, bounds):
             return False
     return True
 
@@ -846,16 +847,35 @@ def edges_observed(
     return True
 
 
-def _faced(mid: np.ndarray, blockers: np.ndarray | None, dist: float, bounds) -> bool:
-    """Whether another obstacle's sensed boundary or the area's edge lies within ``dist``."""
-    if blockers is not None and len(blockers):
-        if float(np.min(np.hypot(*(blockers - mid).T))) <= dist:
-            return True
+FACE_STEP = 0.25
+"""m: spacing of the points at which :func:`faced_along` tests a stretch."""
+
+
+def faced_along(
+    a: np.ndarray, b: np.ndarray, blockers: np.ndarray | None, dist: float, bounds
+) -> bool:
+    """Whether every point of the segment a-b lies within ``dist`` of a blocker or the edge.
+
+    Tested at points no more than :data:`FACE_STEP` apart, ends included.
+    The blockers are sensed boundary points of other obstacles; ``bounds``
+    ((2, 2): lower-left, upper-right) is the area's edge, or None. Testing
+    the midpoint alone let a hull side span a V-shaped obstacle's open side
+    whose middle, not its ends, faced a neighbour (``docs/design.md``).
+    """
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    n = int(math.ceil(math.hypot(*(b - a)) / FACE_STEP)) + 1
+    at = a + np.linspace(0.0, 1.0, n)[:, None] * (b - a)
+    faced = np.zeros(n, dtype=bool)
     if bounds is not None:
-        edge = min(float((mid - bounds[0]).min()), float((bounds[1] - mid).min()))
-        if edge <= dist:
-            return True
-    return False
+        edge = np.minimum((at - bounds[0]).min(axis=1), (bounds[1] - at).min(axis=1))
+        faced |= edge <= dist
+    if blockers is not None and len(blockers) and not faced.all():
+        lo, hi = at.min(axis=0) - dist, at.max(axis=0) + dist
+        near = blockers[((blockers >= lo) & (blockers <= hi)).all(axis=1)]
+        if len(near):
+            d2 = ((at[~faced, None, :] - near[None, :, :]) ** 2).sum(axis=2).min(axis=1)
+            faced[~faced] = d2 <= dist * dist
+    return bool(faced.all())
 
 
 def hull_cells(
