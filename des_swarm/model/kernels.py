@@ -820,7 +820,7 @@ def hull_gaps(points, hull, e, length, tol, max_gap):
         t = np.sort(t[:m])
         for g in range(m - 1):
             if t[g + 1] - t[g] > max_gap:
-                out.append((j, t[g], t[g + 1]))
+                out.append((j, t[g], t[g + 1]))  # noqa: PERF401 (numba: no extend from a generator)
     ends = np.empty((len(out), 4))
     for k in range(len(out)):
         j, s0, s1 = out[k]
