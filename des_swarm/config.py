@@ -461,6 +461,13 @@ class RecognitionConfig(_Section):
         "agent still gives a chord when every cell of the chord's pocket is identified on its "
         "map (sensed by anyone); false: only a corner within r_s of the agent at the jump",
     )
+    chord_one_foot: bool = _f(
+        True,
+        "enclosure_fill: a concave-corner jump gives a chord when each side shows one foot of "
+        "the closest point and a second sample on that foot's line, with no jump between "
+        "them (an agent rounding an arm as short as d_tan); false: two feet of one normal "
+        "on each side",
+    )
     enclosure_max_gap: float = _f(
         2.0,
         "enclosure_fill: pooled boundary points of one obstacle at most this far apart (m) are "
@@ -1205,6 +1212,7 @@ EXTENSIONS_OFF: dict[str, Any] = {
     "recognition.enclosure_fill": False,
     "recognition.enclosure_settle": False,
     "recognition.chord_pocket_known": False,
+    "recognition.chord_one_foot": False,
     "recognition.edge_max_gap": math.inf,
     "recalc.progress_timeout": 0,
     "recalc.stuck_window": 0,

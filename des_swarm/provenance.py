@@ -20,8 +20,13 @@ from importlib import metadata
 from pathlib import Path
 from typing import Any
 
-MODEL_VERSION = 1
-"""Changes whenever the same config and seed would give different results (see above)."""
+MODEL_VERSION = 2
+"""Changes whenever the same config and seed would give different results (see above).
+
+2: the hull closure's cluster exception tests the whole unsampled stretch, and corner
+chords need one foot a side (``recognition.chord_one_foot``). Version 1 also covered
+the earlier changes of non-convex identification, which did not bump it.
+"""
 
 PACKAGE = "des_swarm"
 

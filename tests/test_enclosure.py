@@ -358,6 +358,23 @@ def test_a_corner_beyond_sensing_range_counts_once_its_pocket_is_identified():
     assert corner_chord(p_away, q_away, r_s=math.inf) is None  # the other tests still apply
 
 
+def test_a_corner_of_a_short_arm_gives_its_chord_from_one_foot_each_side():
+    """The side y = 0 ends 7 m from the corner, at the arm's tip (-7, 0): the agent, 7 m out,
+    is over the side for one sample only before the jump; the sample before sees the tip."""
+    p = np.array([(-7.3, 7.0), (-6.95, 7.0), (-6.9, 7.1), (-6.9, 7.3)])
+    q = np.array([(-7.0, 0.0), (-6.95, 0.0), (0.0, 7.1), (0.0, 7.3)])
+    chord = corner_chord(p, q, r_s=10.0)
+    assert chord is not None
+    np.testing.assert_allclose(chord[2], (0.0, 0.0), atol=1e-9)
+    assert corner_chord(p, q, r_s=10.0, one_foot=False) is None  # two feet a side, as before
+    far = q.copy()
+    far[0] = (-12.0, 0.0)  # on the side's line, but across a gap the agent did not travel
+    assert corner_chord(p, far, r_s=10.0) is None
+    tilted = q.copy()
+    tilted[0] = (-7.0, -0.2)  # off the line of q[1]'s side
+    assert corner_chord(p, tilted, r_s=10.0) is None
+
+
 def test_a_mouth_gives_no_chord():
     """Rounding the U's mouth corner A = (4, 20), the closest point jumps to B = (-4, 20)."""
     a, b = np.array([4.0, 20.0]), np.array([-4.0, 20.0])

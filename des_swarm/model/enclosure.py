@@ -28,6 +28,7 @@ from scipy import ndimage
 from scipy.spatial import cKDTree
 
 from .infomap import OCCUPIED, UNIDENTIFIED
+from .recognition import JUMP_TOL
 from .world import Grid
 
 FOUR = ndimage.generate_binary_structure(2, 1)
@@ -156,7 +157,7 @@ def proximity_cells(points: np.ndarray, grid: Grid, max_gap: float) -> np.ndarra
 
 
 def corner_chord(
-    p: np.ndarray, q: np.ndarray, r_s: float, tol: float = 1e-6
+    p: np.ndarray, q: np.ndarray, r_s: float, tol: float = 1e-6, one_foot: bool = True
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
     """The chord of a jump of the closest point at a concave corner, or None (a mouth).
 
@@ -165,9 +166,15 @@ def corner_chord(
     between samples 1 and 2 (docs/design.md, "Circumnavigation round concave
     corners and bays", step 1). It is a **concave corner** when:
 
-    - before the jump, q[0] and q[1] are feet on one straight side: the same
-      normal ``(p - q) / |p - q|`` and ``q[1] - q[0]`` perpendicular to it, so
-      the side's line is known; the same after the jump for q[2], q[3];
+    - before the jump, q[1] is a foot on a straight side and q[0] lies on that
+      side's line: ``q[1] - q[0]`` is perpendicular to q[1]'s normal
+      ``(p - q) / |p - q|`` and the closest point did not jump between them
+      (it moved no farther than the agent), so the side's line is known; the
+      same after the jump for q[2] (the foot) and q[3]. q[0] may be the
+      side's far vertex: an agent rounding a short arm (a plus's, 7 m against
+      d_tan = 7 m) sees the foot for one sample only. ``one_foot = False``
+      (``recognition.chord_one_foot``) asks for two feet of one normal on
+      each side instead, as before stop 21;
     - each of q[1], q[2] lies on the free side of the other's line (the sides
       turn towards the free space: a reflex corner of the obstacle);
     - the closest point moved towards the corner C, the two lines'
@@ -193,11 +200,13 @@ def corner_chord(
     if d.min() <= tol:
         return None
     n = n / d[:, None]
-    for i, j in ((0, 1), (2, 3)):  # one straight side before, one after
+    for i, j, f in ((0, 1, 1), (2, 3, 2)):  # one straight side before, one after
         step = q[j] - q[i]
-        if float(np.hypot(*step)) <= tol or float(n[i] @ n[j]) < 1.0 - 1e-9:
+        if float(np.hypot(*step)) <= tol or abs(float(step @ n[f])) > tol:
             return None
-        if abs(float(step @ n[j])) > tol:
+        if not one_foot and float(n[i] @ n[j]) < 1.0 - 1e-9:
+            return None  # two feet of one normal
+        if float(np.hypot(*step)) > float(np.hypot(*(p[j] - p[i]))) + JUMP_TOL:
             return None
     a, b = q[1], q[2]
     if float((b - a) @ n[1]) <= tol or float((a - b) @ n[2]) <= tol:

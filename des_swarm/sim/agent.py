@@ -449,9 +449,11 @@ class Agent:
             if not jump_shows_concave(p1, q1, p2, q2):
                 continue
             ps, qs = np.array([s[1] for s in trail]), np.array([s[2] for s in trail])
-            chord = corner_chord(ps, qs, r_s)
+            one_foot = self.cfg.recognition.chord_one_foot
+            chord = corner_chord(ps, qs, r_s, one_foot=one_foot)
             if chord is None and self.cfg.recognition.chord_pocket_known:
-                chord = corner_chord(ps, qs, math.inf)  # the corner beyond r_s of this sample
+                # the corner beyond r_s of this sample
+                chord = corner_chord(ps, qs, math.inf, one_foot=one_foot)
                 if chord is not None and not pocket_known(self.map.m, self.world.grid, chord):
                     chord = None
             if chord is None:
