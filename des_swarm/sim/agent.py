@@ -327,8 +327,8 @@ class Agent:
                     self.corner_chords(points, ids, tick)
                 self.recognise(points, ids)
             if self._pooled:
-                for k in np.unique(ids).tolist():
-                    self.boundary.add(int(k), points[ids == k])
+                for k in sorted(set(ids.tolist())):  # np.unique costs more on a few ids
+                    self.boundary.add(k, points[ids == k])
                 if tick % pool_every == 0:
                     self.pool_fill()
                     if self.cfg.recognition.enclosure_fill:
