@@ -4,15 +4,21 @@ from __future__ import annotations
 
 import importlib.util
 import itertools
+import math
 import warnings
 from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import assume, given, settings
+from hypothesis import strategies as st
 
 import des_swarm as ds
 from des_swarm.config import ObstacleSpec, WorldConfig
-from des_swarm.model.world import World
+from des_swarm.model.enclosure import corner_chord
+from des_swarm.model.polygons import signed_area
+from des_swarm.model.recognition import jump_shows_concave
+from des_swarm.model.world import WALL, World
 
 PATH = Path(__file__).parents[1] / "experiments" / "nonconvex_scenes.py"
 _spec = importlib.util.spec_from_file_location("nonconvex_scenes", PATH)
@@ -278,3 +284,76 @@ def test_a_hull_side_whose_middle_alone_faces_a_neighbour_is_not_closed():
     were filled when the cluster exception tested the midpoint alone."""
     cfg = scenes.config("L", 66).replace({"sim.t_max": 20.0})
     assert ds.run(cfg, seed=66).summary["fill_false_cells"] == 0
+
+
+def _follow(
+    world: World, k: int, p: np.ndarray, d: float, sense: int, n: int, weave: float = 0.0
+) -> tuple:
+    """Positions of a walk round obstacle column k, 0.1 m a step, and the closest points:
+    each step goes along the tangent, then back to distance d + weave sin(step / 20)."""
+    ps, qs = [], []
+    for step in range(n):
+        at = d + weave * math.sin(step / 20)
+        c = world.contacts(p[None])
+        q = c.point[0, k]
+        r = p - q
+        r /= np.hypot(*r)
+        ps.append(p.copy())
+        qs.append(q.copy())
+        p = q + at * r + 0.1 * sense * np.array([-r[1], r[0]])
+        q2 = world.contacts(p[None]).point[0, k]
+        r2 = (p - q2) / np.hypot(*(p - q2))
+        p = q2 + at * r2
+    return np.array(ps), np.array(qs)
+
+
+@settings(max_examples=30, deadline=None)
+@given(
+    family=st.sampled_from(["L", "U", "T", "plus", "star"]),
+    shape_seed=st.integers(0, 10_000),
+    d=st.floats(5.0, 9.5),
+    sense=st.sampled_from([-1, 1]),
+    weave=st.floats(0.0, 2.0),
+)
+def test_every_corner_chord_of_a_walk_has_a_true_concave_corner(
+    family, shape_seed, d, sense, weave
+):
+    """A walk round a generated polygon at a distance d (0.1 m a sample), as an agent
+    follows one: every chord ``enclosure.corner_chord`` gives, with no range limit and one
+    foot a side, has its corner C at a reflex vertex of the polygon and its ends on that
+    vertex's two sides.
+
+    The mouths of U's and the tips of short arms must give none (a wrong chord would close
+    a notch); ``corner_chord`` only ever sees exact closest points, as the agents do. When
+    written, 19 of 30 examples gave chords (55 in all), and ``corner_chord`` with its
+    corner taken on the wrong side's line failed 4 of 30 such walks.
+    """
+    ob = scenes._candidate(family, np.random.default_rng(shape_seed), -40.0, 40.0)
+    assume(ob is not None)
+    v = np.array(ob.vertices, float)
+    if signed_area(v) < 0:
+        v = v[::-1]
+    prev, nxt = np.roll(v, 1, axis=0), np.roll(v, -1, axis=0)
+    e1, e2 = v - prev, nxt - v
+    reflex = np.flatnonzero(e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0] < 0)
+    world = alone(ob, 120.0)
+    k = int(np.flatnonzero(world.ident != WALL)[0])
+    start = v[np.argmax(v[:, 1])] + np.array([0.0, d])  # above the highest vertex
+    p, q = _follow(world, k, start, d, sense, 1500, weave)
+    for i in range(len(p) - 3):
+        if not jump_shows_concave(p[i + 1], q[i + 1], p[i + 2], q[i + 2]):
+            continue
+        chord = corner_chord(p[i : i + 4], q[i : i + 4], math.inf)
+        if chord is None:
+            continue
+        a_end, b_end, corner = chord
+        dist = np.hypot(*(v[reflex] - corner).T)
+        assert dist.min() < 1e-6, f"corner {corner} is no reflex vertex"
+        j = reflex[int(np.argmin(dist))]
+        sides = [(prev[j], v[j]), (v[j], nxt[j])]
+        for end in (a_end, b_end):
+            off = min(
+                abs((y - x)[0] * (end - x)[1] - (y - x)[1] * (end - x)[0]) / np.hypot(*(y - x))
+                for x, y in sides
+            )
+            assert off < 1e-6, f"chord end {end} is off the corner's sides"
