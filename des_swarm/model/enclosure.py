@@ -28,7 +28,7 @@ from scipy import ndimage
 from scipy.spatial import cKDTree
 
 from .infomap import OCCUPIED, UNIDENTIFIED
-from .recognition import JUMP_TOL
+from .recognition import jump_shows_concave
 from .world import Grid
 
 FOUR = ndimage.generate_binary_structure(2, 1)
@@ -206,8 +206,8 @@ def corner_chord(
             return None
         if not one_foot and float(n[i] @ n[j]) < 1.0 - 1e-9:
             return None  # two feet of one normal
-        if float(np.hypot(*step)) > float(np.hypot(*(p[j] - p[i]))) + JUMP_TOL:
-            return None
+        if jump_shows_concave(p[i], q[i], p[j], q[j]):
+            return None  # the closest point jumped between the two samples of one side
     a, b = q[1], q[2]
     if float((b - a) @ n[1]) <= tol or float((a - b) @ n[2]) <= tol:
         return None  # not turning towards the free side

@@ -436,6 +436,7 @@ class Agent:
         """
         p = self.p.copy()
         r_s = self.cfg.sensing.r_s
+        one_foot = self.cfg.recognition.chord_one_foot
         for k, q in zip(ids.tolist(), points, strict=True):
             trail = self._trail.setdefault(k, [])
             if trail and trail[-1][0] != tick - 1:
@@ -449,7 +450,6 @@ class Agent:
             if not jump_shows_concave(p1, q1, p2, q2):
                 continue
             ps, qs = np.array([s[1] for s in trail]), np.array([s[2] for s in trail])
-            one_foot = self.cfg.recognition.chord_one_foot
             chord = corner_chord(ps, qs, r_s, one_foot=one_foot)
             if chord is None and self.cfg.recognition.chord_pocket_known:
                 # the corner beyond r_s of this sample
