@@ -455,6 +455,13 @@ class RecognitionConfig(_Section):
         "of the closest point shorter than 2 d_o, which no agent can pass) stop being targets: "
         "an obstacle's inside or a notch too narrow to enter; never filled. false: targets",
     )
+    settle_views: bool = _f(
+        True,
+        "enclosure_settle: of the cells narrow mouths close off, those within r_s of a point "
+        "an agent can reach (a mouth's view, d_o from both corners, or d_o out from the "
+        "nearest sensed boundary point, within r_s - d_o) stay targets, tracked straight to "
+        "that point; false: all settled",
+    )
     chord_pocket_known: bool = _f(
         True,
         "enclosure_fill: a concave-corner jump whose corner lies farther than r_s from the "
@@ -1211,6 +1218,7 @@ EXTENSIONS_OFF: dict[str, Any] = {
     "recognition.jump_test": False,
     "recognition.enclosure_fill": False,
     "recognition.enclosure_settle": False,
+    "recognition.settle_views": False,
     "recognition.chord_pocket_known": False,
     "recognition.chord_one_foot": False,
     "recognition.edge_max_gap": math.inf,

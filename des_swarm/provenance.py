@@ -20,8 +20,11 @@ from importlib import metadata
 from pathlib import Path
 from typing import Any
 
-MODEL_VERSION = 2
+MODEL_VERSION = 3
 """Changes whenever the same config and seed would give different results (see above).
+
+3: cells narrow mouths close off that a reachable point senses stay targets
+(``recognition.settle_views``).
 
 2: the hull closure's cluster exception tests the whole unsampled stretch, and corner
 chords need one foot a side (``recognition.chord_one_foot``). Version 1 also covered

@@ -23,10 +23,12 @@ from des_swarm.model.enclosure import (
     corner_chord,
     enclosure_fill,
     enclosure_labels,
+    mouth_view,
     pocket_cells,
     pocket_known,
     proximity_cells,
     segment_cells,
+    sensed_from,
     trace_cells,
     window_fill,
 )
@@ -381,6 +383,31 @@ def test_a_mouth_gives_no_chord():
     p = np.array([(0.3, 26.5), (0.1, 26.5), (-0.1, 26.5), (-0.3, 26.5)])
     q = np.array([a, a, b, b])  # the closest point stays at a vertex: no side's line is known
     assert corner_chord(p, q, r_s=10.0) is None
+
+
+def test_a_mouth_view_is_d_o_from_both_corners_on_the_side_it_was_seen_from():
+    """The U's mouth A = (4, 20), B = (-4, 20), 8 m wide, seen from above (y > 20)."""
+    a, b = np.array([4.0, 20.0]), np.array([-4.0, 20.0])
+    for p in ([0.3, 26.5], [-9.0, 31.0]):
+        v = mouth_view(a, b, np.array(p), d_o=6.0)
+        np.testing.assert_allclose(v, (0.0, 20.0 + math.sqrt(36.0 - 16.0)))
+        np.testing.assert_allclose([math.dist(v, a), math.dist(v, b)], [6.0, 6.0])
+    below = mouth_view(a, b, np.array([0.0, 12.0]), d_o=6.0)
+    np.testing.assert_allclose(below, (0.0, 20.0 - math.sqrt(20.0)))
+
+
+def test_cells_are_sensed_from_a_mouth_view_or_d_o_out_from_the_nearest_boundary_point():
+    """A wall along y = 0 (sensed points every 0.25 m), obstacle below; a mouth view at (0, 8)."""
+    wall = np.column_stack([np.arange(-20.0, 20.01, 0.25), np.zeros(161)])
+    views = np.array([[0.0, 8.0]])
+    cells = np.array([[10.0, -3.5], [10.0, -4.5], [0.5, -1.5], [30.0, 0.0]])
+    at, found = sensed_from(cells, wall, views, d_o=6.0, r_s=10.0)
+    np.testing.assert_array_equal(found, [True, False, True, False])
+    np.testing.assert_allclose(at[0], (10.0, 6.0))  # 3.5 m deep: d_o out along the normal
+    assert math.dist(at[0], cells[0]) <= 10.0
+    np.testing.assert_allclose(at[2], (0.0, 8.0))  # the mouth's view first: it is within r_s
+    none, nothing = sensed_from(cells[:0], wall, views, d_o=6.0, r_s=10.0)
+    assert none.shape == (0, 2) and not nothing.any()
 
 
 def test_the_corner_is_found_either_way_round_and_only_ahead():

@@ -248,6 +248,12 @@ class Circumnavigator:
             return True
         return False
 
+    def release(self) -> None:
+        """Back to TRACK at once, keeping the turning senses (the agent steers elsewhere)."""
+        self.mode = TRACK
+        self.p_tt = None
+        self._slow_since = None
+
     @property
     def active(self) -> bool:
         """Whether u_gamma follows a temporary target (eq. 21) rather than the target (eq. 13)."""

@@ -247,6 +247,63 @@ def window_fill(
     return out
 
 
+def mouth_view(a: np.ndarray, b: np.ndarray, p: np.ndarray, d_o: float) -> np.ndarray:
+    """The point nearest a narrow mouth a-b that an agent's centre can reach.
+
+    An agent keeps at least ``d_o`` from both corners (eq. 10), so on the
+    mouth's bisector, on the side of ``p`` (where the agent saw it), it gets no
+    closer to the mouth's line than ``h = sqrt(d_o^2 - (|a b| / 2)^2)``. From
+    there it senses farthest into the notch (its disc of radius r_s, Sec. 4.2).
+    Needs ``|a b| < 2 d_o``.
+    """
+    a, b, p = (np.asarray(x, dtype=float) for x in (a, b, p))
+    mid, half = 0.5 * (a + b), 0.5 * float(np.hypot(*(b - a)))
+    n = np.array([a[1] - b[1], b[0] - a[0]]) / (2.0 * half)
+    if (p - mid) @ n < 0:
+        n = -n
+    return mid + np.sqrt(max(d_o * d_o - half * half, 0.0)) * n
+
+
+def sensed_from(
+    cells: np.ndarray, boundary: np.ndarray, mouth_views: np.ndarray, d_o: float, r_s: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Where an agent can stand to sense each of ``cells`` (k, 2), if anywhere known.
+
+    Two kinds of point are known to have clearance d_o (eq. 10 holds an agent
+    there, and its disc of radius r_s reaches a cell within r_s, Sec. 4.2):
+
+    - a narrow mouth's :func:`mouth_view` (``mouth_views``, (m, 2));
+    - a point d_o out from the sensed boundary point q nearest the cell, along
+      the direction from the cell through q: for a cell inside the obstacle
+      that is q's outward normal. Taken when the cell lies within r_s - d_o
+      of q (then within r_s of the point). A concave stretch may hold the
+      point closer than d_o to another part; the agent then stops short and
+      sets the target aside (``recalc.progress_timeout``).
+
+    Returns:
+        (views (k, 2), found (k,) bool): a mouth's view first, else the
+        boundary's; ``found`` false where neither is within reach.
+    """
+    cells = np.asarray(cells, dtype=float).reshape(-1, 2)
+    views = np.zeros_like(cells)
+    found = np.zeros(len(cells), dtype=bool)
+    if len(cells) == 0:
+        return views, found
+    if len(boundary):
+        d, j = cKDTree(boundary).query(cells)
+        near = (d <= r_s - d_o) & (d > 0)
+        q = boundary[j[near]]
+        views[near] = q + d_o * (q - cells[near]) / d[near, None]
+        found |= near
+    if len(mouth_views):
+        mv = np.asarray(mouth_views, dtype=float).reshape(-1, 2)
+        d = np.hypot(cells[:, None, 0] - mv[None, :, 0], cells[:, None, 1] - mv[None, :, 1])
+        near = d.min(axis=1) <= r_s
+        views[near] = mv[d[near].argmin(axis=1)]
+        found |= near
+    return views, found
+
+
 def pocket_known(m: np.ndarray, grid: Grid, chord: tuple[np.ndarray, ...]) -> bool:
     """Whether every cell of a chord's pocket (:func:`pocket_cells`) is identified on ``m``.
 

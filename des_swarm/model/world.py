@@ -57,6 +57,11 @@ class Grid:
         xx, yy = np.meshgrid(self.xc, self.yc)
         return np.column_stack([xx.ravel(), yy.ravel()])
 
+    def centres_of(self, flat: np.ndarray) -> np.ndarray:
+        """Centres (k, 2) of the cells with row-major flat indices ``flat``."""
+        rows, cols = np.divmod(np.asarray(flat, dtype=np.intp), self.nx)
+        return np.column_stack([self.xc[cols], self.yc[rows]])
+
     def cell_of(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(rows, cols) of the cells that hold ``points`` (shape (k, 2)), clipped to the grid."""
         pts = np.asarray(points)

@@ -65,6 +65,8 @@ from ..model.circumnavigation import Params as NavParams
 from ..model.enclosure import (
     ChordStore,
     corner_chord,
+    mouth_view,
+    sensed_from,
     pocket_cells,
     pocket_known,
     proximity_cells,
@@ -229,6 +231,12 @@ class Agent:
         self.mouths: dict[int, list[np.ndarray]] = {}
         self._mouth_keys: dict[int, set[tuple[int, int, int, int]]] = {}
         self._settled: dict[int, np.ndarray] = {}
+        # Per obstacle, the cells a narrow mouth closes off that can still be sensed
+        # (flat indices), and for each the point to sense it from (enclosure.sensed_from).
+        self._behind: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+        self._view_cached: tuple[tuple[int, int], np.ndarray | None] = ((-1, -1), None)
+        self._behind_version = 0
+        self._target_count = 0
         self._enclosure_logged: set[int] = set()
         self._evaluated: dict[int, int] = {}
         self._hull_logged: set[int] = set()
@@ -282,6 +290,7 @@ class Agent:
     @target.setter
     def target(self, value: np.ndarray | None) -> None:
         self._target = value
+        self._target_count += 1
         self.wake(now=True)
 
     def wake(self, now: bool) -> None:
@@ -459,15 +468,19 @@ class Agent:
             if chord is None:
                 (_, _, q0), (_, _, q3) = trail[0], trail[3]
                 if np.array_equal(q0, q1) and np.array_equal(q2, q3):
-                    self._narrow_mouth(k, q1, q2)  # off one vertex onto another: a mouth
+                    self._narrow_mouth(k, q1, q2, p1)  # off one vertex onto another: a mouth
                 continue
             a, b, c = chord
             if self.chords.add(k, np.array([a, b, c])):
                 length = math.hypot(*(b - a))
                 self._event("corner_chord", k, f"{length:.2f} m, corner ({c[0]:.2f}, {c[1]:.2f})")
 
-    def _narrow_mouth(self, k: int, a: np.ndarray, b: np.ndarray) -> None:
-        """Keep a jump a-b of obstacle k's closest point that no agent can pass (< 2 d_o)."""
+    def _narrow_mouth(self, k: int, a: np.ndarray, b: np.ndarray, p: np.ndarray) -> None:
+        """Keep a jump a-b of obstacle k's closest point, seen from p, that no agent can pass.
+
+        Narrower than 2 d_o. Kept with its :func:`mouth_view`, the nearest point
+        an agent reaches: the cells within r_s of it can still be sensed.
+        """
         if not self.cfg.recognition.enclosure_settle:
             return
         if math.hypot(*(b - a)) >= 2.0 * self.cfg.control.d_o:
@@ -476,7 +489,8 @@ class Agent:
         keys = self._mouth_keys.setdefault(k, set())
         if key not in keys:
             keys.add(key)
-            self.mouths.setdefault(k, []).append(np.array([a, b]))
+            view = mouth_view(a, b, p, self.cfg.control.d_o)
+            self.mouths.setdefault(k, []).append(np.array([a, b, view]))
 
     def enclosure_fill(self) -> None:
         """Fill what the pooled boundary of each non-convex or irregular obstacle encloses.
@@ -516,8 +530,16 @@ class Agent:
             if k in self.mouths:
                 mouths = np.array(self.mouths[k])
                 closed = barrier | segment_cells(pts[:0], mouths[:, 0], mouths[:, 1], grid)
-                settled = window_fill(self.map.m, closed, rows, cols, pockets)
-                self._settled[k] = np.flatnonzero(settled)
+                closed_off = np.flatnonzero(window_fill(self.map.m, closed, rows, cols, pockets))
+                if rc.settle_views:
+                    views, seen = sensed_from(
+                        grid.centres_of(closed_off), pts, mouths[:, 2], self.cfg.control.d_o,
+                        self.cfg.sensing.r_s,
+                    )  # fmt: skip
+                    self._behind[k] = (closed_off[seen], views[seen])
+                    self._behind_version += 1
+                    closed_off = closed_off[~seen]
+                self._settled[k] = closed_off
             if cells and k not in self._enclosure_logged:
                 self._enclosure_logged.add(k)
                 self._event("enclosure_fill", k, f"{cells} cells")
@@ -754,6 +776,28 @@ class Agent:
             return IDENTIFIED
         return value
 
+    def _view_for(self, q: np.ndarray) -> np.ndarray | None:
+        """Where to sense the target cell holding ``q`` from, if a narrow mouth closes it off.
+
+        Of the cells a mouth narrower than 2 d_o closes off, those within r_s of
+        a point of clearance d_o (the mouth's :func:`mouth_view`, or d_o out from
+        the nearest sensed boundary point: :func:`sensed_from`) are not settled:
+        an agent senses them from that point only, closer to the obstacle than
+        circumnavigation's d_tan. Cached per target and per update of the cells.
+        """
+        key = (self._target_count, self._behind_version)
+        if self._view_cached[0] != key:
+            r, c = self.world.grid.cell_index(float(q[0]), float(q[1]))
+            i = r * self.world.grid.nx + c
+            view = None
+            for idx, views in self._behind.values():
+                at = np.flatnonzero(idx == i)
+                if len(at):
+                    view = views[at[0]]
+                    break
+            self._view_cached = (key, view)
+        return self._view_cached[1]
+
     def _settled_at(self, q: np.ndarray) -> bool:
         """Whether the cell holding point ``q`` is settled (``recognition.enclosure_settle``)."""
         if not self._settled:
@@ -834,6 +878,16 @@ class Agent:
         yield at_phase(env, CONTROL)
         while True:
             target = self._target if self._target is not None else self.p
+            view = self._view_for(target) if self._behind else None
+            if view is not None:
+                target = view  # a cell behind a narrow mouth: sensed from its view
+                if not self._line_occupied(self.p, view):
+                    if nav is not None:
+                        nav.release()  # closer than d_tan is the point: no circumnavigation
+                    state.tangential[i] = False
+                    state.ref[i] = view  # in the open: straight there, d_o from the boundary
+                    yield until_next(env, period, CONTROL)
+                    continue
             if nav is not None and obstacles:
                 c = sensors.contact
                 k = int(sensors.nearest[i])
