@@ -131,6 +131,9 @@ def family_run(job: tuple[str, int, dict, int, dict]) -> dict:
         "unknown_free": int((unknown & ~inside).sum()),
         "unknown_inside": int((unknown & inside).sum()),
         "obstacles_left": " ".join(str(k) for k in left),
+        # The safety minima over the run (eqs. 9-10): agent to agent, agent to obstacle.
+        "min_agent_distance": s["min_agent_distance"],
+        "min_obstacle_distance": s["min_obstacle_distance"],
         "wall_time": s["wall_time"],
     }
 

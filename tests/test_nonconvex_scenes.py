@@ -269,8 +269,20 @@ def test_the_cells_a_narrow_mouth_closes_off_that_can_be_sensed_are_sensed():
     assert s["determinable_coverage"] == 1.0
     row, col = sim.world.grid.cell_index(21.5, -16.5)
     assert r.maps["truth"][row, col] == 1 and r.maps["team"][row, col] != 0
-    views = [m[2] for a in sim.agents for ms in a.mouths.values() for m in ms]
+    views = [m[2] for a in sim.agents for k in range(4) for m in a.mouths.chords(k)]
     assert min(math.dist(v, (21.5, -16.5)) for v in views) <= cfg.sensing.r_s
+
+
+def test_narrow_mouths_are_shared_so_no_teammate_chases_what_they_close_off():
+    """U seed 27: one agent sees the 4.8 m mouth of U 0; before mouths were sent, the
+    other two kept choosing targets inside that U (swapping them back to the first
+    by the crossed criterion) from 200 s on, and 226 free cells stayed unvisited."""
+    cfg = scenes.config("U", 27).replace({"sim.t_max": 400.0})
+    sim = ds.Simulation(cfg, seed=27)
+    r = sim.run()
+    assert sum(len(a.mouths.chords(0)) > 0 for a in sim.agents) >= 2  # sent once: best effort
+    assert r.summary["fill_false_cells"] == 0
+    assert r.summary["determinable_coverage"] == 1.0
 
 
 def test_a_corner_chord_waits_for_its_pocket_to_be_identified():

@@ -354,9 +354,11 @@ def pocket_cells(grid: Grid, chords: np.ndarray) -> np.ndarray:
 
 
 class ChordStore:
-    """The concave-corner chords of every obstacle, own and received: (a, b, corner) triples.
+    """Segments a-b of every obstacle with a third point c, own and received: (a, b, c).
 
-    A chord is stored once (keyed by its ends on a ``spacing`` lattice);
+    The concave-corner chords (c the corner, :func:`corner_chord`) and the
+    narrow mouths (c the :func:`mouth_view`). A chord is stored once (keyed by
+    its ends on a ``spacing`` lattice);
     ``fresh`` holds those added since :meth:`take_fresh`, to be sent on, as
     :class:`des_swarm.model.recognition.BoundaryStore` does for points.
     """

@@ -98,6 +98,10 @@ CHORD_ID = 0x4000
 obstacle k as three points (its ends and its corner, :meth:`Agent.corner_chords`), not
 boundary points; the obstacle id of the message format is 16 bits, ids stay below this."""
 
+MOUTH_ID = 0x8000
+"""A boundary message for obstacle ``k + MOUTH_ID`` carries one narrow mouth of obstacle
+k as three points (its corners and its view, :meth:`Agent._narrow_mouth`)."""
+
 if TYPE_CHECKING:
     from ..comm.messages import Message
     from ..comm.radio import Channel
@@ -222,14 +226,14 @@ class Agent:
         # Enclosure fill (docs/design.md): concave-corner chords, own and received; each
         # obstacle's last samples (tick, p, q); what it was last filled from.
         self.chords = ChordStore(rc.boundary_spacing)
-        self._share_chords = world.n_obstacles <= CHORD_ID  # ids k + CHORD_ID fit 16 bits
+        self._share_chords = world.n_obstacles <= CHORD_ID  # ids k + MOUTH_ID fit 16 bits
         self._trail: dict[int, list[tuple[int, np.ndarray, np.ndarray]]] = {}
         self._enclosed: dict[int, tuple[int, int, int]] = {}
-        # Narrow mouths seen (recognition.enclosure_settle): per obstacle, the jumps of
-        # the closest point that were not concave corners and shorter than 2 d_o, and
-        # the flat indices of the cells they close off as targets ("settled").
-        self.mouths: dict[int, list[np.ndarray]] = {}
-        self._mouth_keys: dict[int, set[tuple[int, int, int, int]]] = {}
+        # Narrow mouths (recognition.enclosure_settle), own and received: per obstacle,
+        # the jumps of the closest point that were not concave corners and shorter than
+        # 2 d_o, with their views; the flat indices of the cells they close off as
+        # targets ("settled").
+        self.mouths = ChordStore(rc.boundary_spacing)
         self._settled: dict[int, np.ndarray] = {}
         # Per obstacle, the cells a narrow mouth closes off that can still be sensed
         # (flat indices), and for each the point to sense it from (enclosure.sensed_from).
@@ -520,12 +524,7 @@ class Agent:
             return
         if math.hypot(*(b - a)) >= 2.0 * self.cfg.control.d_o:
             return  # a bay an agent can enter: its cells stay targets
-        key = tuple(int(v) for v in np.floor(np.concatenate([a, b]) / self.chords.spacing))
-        keys = self._mouth_keys.setdefault(k, set())
-        if key not in keys:
-            keys.add(key)
-            view = mouth_view(a, b, p, self.cfg.control.d_o)
-            self.mouths.setdefault(k, []).append(np.array([a, b, view]))
+        self.mouths.add(k, np.array([a, b, mouth_view(a, b, p, self.cfg.control.d_o)]))
 
     def enclosure_fill(self) -> None:
         """Fill what the pooled boundary of each non-convex or irregular obstacle encloses.
@@ -548,7 +547,7 @@ class Agent:
             key = (
                 self.boundary.version.get(k, 0),
                 self.chords.version.get(k, 0),
-                len(self.mouths.get(k, ())),
+                self.mouths.version.get(k, 0),
             )
             if self._enclosed.get(k) == key:
                 continue
@@ -564,8 +563,8 @@ class Agent:
             cols = slice(max(int(c.min()) - 2, 0), min(int(c.max()) + 3, grid.nx))
             pockets = pocket_cells(grid, chords)
             cells = self._mark(window_fill(self.map.m, barrier, rows, cols, pockets))
-            if k in self.mouths:
-                mouths = np.array(self.mouths[k])
+            mouths = self.mouths.chords(k)
+            if len(mouths):
                 closed = barrier | segment_cells(pts[:0], mouths[:, 0], mouths[:, 1], grid)
                 closed_off = np.flatnonzero(window_fill(self.map.m, closed, rows, cols, pockets))
                 if rc.settle_views:
@@ -1014,10 +1013,12 @@ class Agent:
                 for payload in encode_boundary(k, pts, self.radio.max_payload, flag):
                     self.radio.send(BOUNDARY, payload)
             chords_fresh = self.chords.take_fresh()
-            for k, chords in sorted(chords_fresh.items()) if self._share_chords else ():
-                for tri in chords:  # one chord a message: never split between payloads
-                    for payload in encode_boundary(k + CHORD_ID, tri, self.radio.max_payload):
-                        self.radio.send(BOUNDARY, payload)
+            mouths_fresh = self.mouths.take_fresh()
+            for offset, fresh_tris in ((CHORD_ID, chords_fresh), (MOUTH_ID, mouths_fresh)):
+                for k, tris in sorted(fresh_tris.items()) if self._share_chords else ():
+                    for tri in tris:  # one a message: never split between payloads
+                        for payload in encode_boundary(k + offset, tri, self.radio.max_payload):
+                            self.radio.send(BOUNDARY, payload)
             yield until_next(self.env, period, SEND)
 
     def send_map(self, j: int, now: int, refresh: int | None) -> None:
@@ -1092,9 +1093,12 @@ class Agent:
                 self._event("shape_received", k, f"from agent {msg.sender}")
         elif msg.kind == BOUNDARY:
             k, pts, not_convex = decode_boundary(msg.payload)
-            if k >= CHORD_ID and self._share_chords:  # a chord: its ends and corner
+            if k >= CHORD_ID and self._share_chords:  # a chord or a mouth: three points
+                store, offset = (
+                    (self.mouths, MOUTH_ID) if k >= MOUTH_ID else (self.chords, CHORD_ID)
+                )
                 if len(pts) == 3:
-                    self.chords.add(k - CHORD_ID, pts, relay=self.cfg.comm.relay)
+                    store.add(k - offset, pts, relay=self.cfg.comm.relay)
                 return
             self.boundary.add(k, pts, relay=self.cfg.comm.relay)
             if not_convex and k not in self._concave:
