@@ -466,8 +466,7 @@ class RecognitionConfig(_Section):
         True,
         "enclosure_fill: a concave-corner jump whose corner lies farther than r_s from the "
         "agent still gives a chord when every cell of the chord's pocket is identified on its "
-        "map (sensed by anyone), at the jump or later; false: only a corner within r_s of the "
-        "agent at the jump",
+        "map (sensed by anyone); false: only a corner within r_s of the agent at the jump",
     )
     chord_one_foot: bool = _f(
         True,

@@ -285,27 +285,6 @@ def test_narrow_mouths_are_shared_so_no_teammate_chases_what_they_close_off():
     assert r.summary["determinable_coverage"] == 1.0
 
 
-def test_a_corner_chord_waits_for_its_pocket_to_be_identified():
-    """A corner passed beyond r_s counts once its pocket is sensed, not only at the jump."""
-    from des_swarm.model.enclosure import pocket_cells
-    from des_swarm.model.infomap import IDENTIFIED
-
-    sim = ds.Simulation(scenes.config("L", 0), seed=0)
-    agent = sim.agents[0]
-    tri = np.array([[10.0, 0.0], [0.0, 10.0], [0.0, 0.0]])  # a, b and the corner
-    agent._pending_chord(1, tri)
-    agent._pending_chord(1, tri + 0.01)  # the same corner again: kept once
-    assert len(agent._pending[1]) == 1
-    agent._settle_pending()
-    assert len(agent.chords.chords(1)) == 0 and len(agent._pending[1]) == 1
-    pocket = pocket_cells(sim.world.grid, tri.reshape(1, 3, 2))
-    agent.map.m[pocket] = IDENTIFIED
-    agent._settle_pending()
-    np.testing.assert_allclose(agent.chords.chords(1), [tri])
-    assert agent._pending[1] == []
-    assert [e.kind for e in agent.events] == ["corner_chord"]
-
-
 def test_too_close_memory_ends_a_flip_between_two_conflicts():
     """U seed 23: two conflicts sent agent 0 back and forth between two targets at every tick.
 

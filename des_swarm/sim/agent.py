@@ -238,9 +238,6 @@ class Agent:
         # Per obstacle, the cells a narrow mouth closes off that can still be sensed
         # (flat indices), and for each the point to sense it from (enclosure.sensed_from).
         self._behind: dict[int, tuple[np.ndarray, np.ndarray]] = {}
-        # Corner chords whose pocket was not yet identified (recognition.chord_pocket_known).
-        self._pending: dict[int, list[np.ndarray]] = {}
-        self._pending_keys: dict[int, set[tuple[int, int, int, int]]] = {}
         self._view_cached: tuple[tuple[int, int], np.ndarray | None] = ((-1, -1), None)
         self._behind_version = 0
         self._target_count = 0
@@ -448,8 +445,7 @@ class Agent:
         of a mouth is never kept (``recognition.enclosure_fill``). A corner
         whose pocket reaches farther than r_s from the sample at the jump
         counts when every cell of the pocket is identified on this agent's map
-        (``recognition.chord_pocket_known``), at the jump or later
-        (:meth:`_settle_pending`).
+        (``recognition.chord_pocket_known``).
         """
         p = self.p.copy()
         r_s = self.cfg.sensing.r_s
@@ -472,47 +468,16 @@ class Agent:
                 # the corner beyond r_s of this sample
                 chord = corner_chord(ps, qs, math.inf, one_foot=one_foot)
                 if chord is not None and not pocket_known(self.map.m, self.world.grid, chord):
-                    self._pending_chord(k, chord)  # counted once its pocket is identified
                     chord = None
             if chord is None:
                 (_, _, q0), (_, _, q3) = trail[0], trail[3]
                 if np.array_equal(q0, q1) and np.array_equal(q2, q3):
                     self._narrow_mouth(k, q1, q2, p1)  # off one vertex onto another: a mouth
                 continue
-            self._keep_chord(k, np.array(chord))
-
-    def _pending_chord(self, k: int, chord: tuple[np.ndarray, ...]) -> None:
-        """Keep a corner chord of obstacle k whose pocket is not yet identified on this map."""
-        tri = np.array(chord, dtype=float)
-        key = tuple(int(v) for v in np.floor(tri[:2].reshape(-1) / self.chords.spacing))
-        keys = self._pending_keys.setdefault(k, set())
-        if key not in keys:
-            keys.add(key)
-            self._pending.setdefault(k, []).append(tri)
-
-    def _settle_pending(self) -> None:
-        """Count each pending corner chord whose pocket is now identified (``chord_pocket_known``).
-
-        The test of :meth:`corner_chords`, made again as the map grows: the
-        pocket of a corner passed farther than r_s away is often sensed later,
-        by this agent or a teammate whose cells it received.
-        """
-        grid = self.world.grid
-        for k in sorted(self._pending):
-            left = []
-            for tri in self._pending[k]:
-                if pocket_known(self.map.m, grid, tri):
-                    self._keep_chord(k, tri)
-                else:
-                    left.append(tri)
-            self._pending[k] = left
-
-    def _keep_chord(self, k: int, tri: np.ndarray) -> None:
-        """Store a corner chord (a, b, corner) of obstacle k, logged the first time."""
-        if self.chords.add(k, tri):
-            (a, b, c) = tri
-            length = math.hypot(*(b - a))
-            self._event("corner_chord", k, f"{length:.2f} m, corner ({c[0]:.2f}, {c[1]:.2f})")
+            a, b, c = chord
+            if self.chords.add(k, np.array([a, b, c])):
+                length = math.hypot(*(b - a))
+                self._event("corner_chord", k, f"{length:.2f} m, corner ({c[0]:.2f}, {c[1]:.2f})")
 
     def _narrow_mouth(self, k: int, a: np.ndarray, b: np.ndarray, p: np.ndarray) -> None:
         """Keep a jump a-b of obstacle k's closest point, seen from p, that no agent can pass.
@@ -541,8 +506,6 @@ class Agent:
         """
         rc = self.cfg.recognition
         grid = self.world.grid
-        if self._pending:
-            self._settle_pending()
         for k in sorted((self._concave | self._irregular) & set(self.boundary.obstacles)):
             key = (
                 self.boundary.version.get(k, 0),
