@@ -468,6 +468,13 @@ class RecognitionConfig(_Section):
         "agent still gives a chord when every cell of the chord's pocket is identified on its "
         "map (sensed by anyone); false: only a corner within r_s of the agent at the jump",
     )
+    corner_views: bool = _f(
+        True,
+        "chord_pocket_known: a corner chord refused because its pocket is not yet identified "
+        "waits, the pocket's unidentified cells are tracked straight to the corner's view (d_o "
+        "from both sides, closer than d_tan), and the chord counts once the pocket is "
+        "identified; false: only at the jump",
+    )
     chord_one_foot: bool = _f(
         True,
         "enclosure_fill: a concave-corner jump gives a chord when each side shows one foot of "
@@ -1220,6 +1227,7 @@ EXTENSIONS_OFF: dict[str, Any] = {
     "recognition.enclosure_settle": False,
     "recognition.settle_views": False,
     "recognition.chord_pocket_known": False,
+    "recognition.corner_views": False,
     "recognition.chord_one_foot": False,
     "recognition.edge_max_gap": math.inf,
     "recalc.progress_timeout": 0,

@@ -21,6 +21,7 @@ from des_swarm.config import ObstacleSpec, WorldConfig, from_dict
 from des_swarm.model.enclosure import (
     ChordStore,
     corner_chord,
+    corner_view,
     enclosure_fill,
     enclosure_labels,
     mouth_view,
@@ -394,6 +395,22 @@ def test_a_mouth_view_is_d_o_from_both_corners_on_the_side_it_was_seen_from():
         np.testing.assert_allclose([math.dist(v, a), math.dist(v, b)], [6.0, 6.0])
     below = mouth_view(a, b, np.array([0.0, 12.0]), d_o=6.0)
     np.testing.assert_allclose(below, (0.0, 20.0 - math.sqrt(20.0)))
+
+
+@pytest.mark.parametrize("wedge_deg", [60.0, 90.0, 135.0])
+def test_a_corner_view_is_d_o_from_both_sides_inside_the_free_wedge(wedge_deg):
+    """Sides from the corner c = (1, 2) along angle 0 and angle wedge_deg; the wedge is free."""
+    c = np.array([1.0, 2.0])
+    w = math.radians(wedge_deg)
+    a, b = c + 9.0 * np.array([1.0, 0.0]), c + 7.0 * np.array([math.cos(w), math.sin(w)])
+    v = corner_view(np.array([a, b, c]), d_o=6.0)
+    for e in (a - c, b - c):
+        e = e / np.hypot(*e)
+        assert abs(e[0] * (v - c)[1] - e[1] * (v - c)[0]) == pytest.approx(6.0)  # to the line
+    angle = math.atan2(*(v - c)[::-1])
+    assert angle == pytest.approx(w / 2)  # on the bisector, inside the wedge
+    assert math.dist(v, c) == pytest.approx(6.0 / math.sin(w / 2))
+    assert corner_view(np.array([c, b, c]), d_o=6.0) is None
 
 
 def test_cells_are_sensed_from_a_mouth_view_or_d_o_out_from_the_nearest_boundary_point():

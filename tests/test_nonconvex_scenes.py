@@ -285,6 +285,44 @@ def test_narrow_mouths_are_shared_so_no_teammate_chases_what_they_close_off():
     assert r.summary["determinable_coverage"] == 1.0
 
 
+def test_a_corner_chord_waits_for_its_pocket_and_its_unknown_cells_are_tracked_to_the_view():
+    """A corner passed beyond r_s: its chord counts once the pocket is sensed, not only at the
+    jump, and the pocket's unknown cells are reached from the corner's view."""
+    from des_swarm.model.enclosure import corner_view, pocket_cells
+    from des_swarm.model.infomap import IDENTIFIED
+
+    sim = ds.Simulation(scenes.config("L", 0), seed=0)
+    agent = sim.agents[0]
+    tri = np.array([[10.0, 0.0], [0.0, 10.0], [0.0, 0.0]])  # a, b and the corner
+    agent._pending_chord(1, tri)
+    agent._pending_chord(1, tri + [[0.01, 0.0], [0.0, 0.01], [0.0, 0.0]])  # the same corner
+    assert len(agent._pending[1]) == 1
+    agent._settle_pending()
+    assert len(agent.chords.chords(1)) == 0 and len(agent._pending[1]) == 1
+    pocket = pocket_cells(sim.world.grid, tri.reshape(1, 3, 2))
+    cells, views = agent._corner_views[1]
+    assert len(cells) == pocket.sum()  # all unknown yet
+    np.testing.assert_allclose(views, np.repeat([corner_view(tri, 6.0)], len(cells), axis=0))
+    np.testing.assert_allclose(agent._view_for(np.array([0.5, 0.5])), (6.0, 6.0))
+    agent.map.m[pocket] = IDENTIFIED
+    agent._settle_pending()
+    np.testing.assert_allclose(agent.chords.chords(1), [tri])
+    assert agent._pending[1] == [] and 1 not in agent._corner_views
+    assert [e.kind for e in agent.events] == ["corner_chord"]
+
+
+def test_a_plus_corner_passed_beyond_r_s_is_closed_from_its_view():
+    """plus seed 23: obstacle 1's corner was passed 12-13 m away; its chord waited for a
+    pocket no agent sensed, and 178 inside cells stayed unknown at 400 s. Tracked to the
+    corner's view, the pocket is sensed and the run completes."""
+    cfg = scenes.config("plus", 23).replace({"sim.t_max": 400.0})
+    r = ds.run(cfg, seed=23)
+    assert r.summary["fill_false_cells"] == 0
+    assert r.summary["reachable_coverage"] == 1.0
+    off = ds.run(cfg.replace({"recognition.corner_views": False}), seed=23)
+    assert off.summary["reachable_coverage"] < 1.0
+
+
 def test_too_close_memory_ends_a_flip_between_two_conflicts():
     """U seed 23: two conflicts sent agent 0 back and forth between two targets at every tick.
 

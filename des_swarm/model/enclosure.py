@@ -23,6 +23,8 @@ occupied themselves. numpy and ``scipy.ndimage`` only; no loop over cells.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from scipy import ndimage
 from scipy.spatial import cKDTree
@@ -262,6 +264,27 @@ def mouth_view(a: np.ndarray, b: np.ndarray, p: np.ndarray, d_o: float) -> np.nd
     if (p - mid) @ n < 0:
         n = -n
     return mid + np.sqrt(max(d_o * d_o - half * half, 0.0)) * n
+
+
+def corner_view(chord: np.ndarray, d_o: float) -> np.ndarray | None:
+    """The point d_o from both sides of a concave corner, on its bisector, in the free wedge.
+
+    ``chord`` is (a, b, c) of :func:`corner_chord`: a and b on the two sides,
+    c the corner. For a free wedge of angle phi the point lies ``d_o /
+    sin(phi / 2)`` from c (8.5 m for a right angle at d_o = 6 m), where an
+    agent's disc of radius r_s reaches the cells next to the corner that one
+    following at d_tan misses. None for a degenerate wedge.
+    """
+    a, b, c = (np.asarray(x, dtype=float) for x in chord)
+    la, lb = float(np.hypot(*(a - c))), float(np.hypot(*(b - c)))
+    if la < 1e-9 or lb < 1e-9:
+        return None
+    ua, ub = (a - c) / la, (b - c) / lb
+    u = ua + ub
+    half = 0.5 * math.acos(float(np.clip(ua @ ub, -1.0, 1.0)))
+    if float(np.hypot(*u)) < 1e-9 or half < 1e-3:
+        return None
+    return c + (d_o / math.sin(half)) * u / float(np.hypot(*u))
 
 
 def sensed_from(

@@ -65,6 +65,7 @@ from ..model.circumnavigation import Params as NavParams
 from ..model.enclosure import (
     ChordStore,
     corner_chord,
+    corner_view,
     mouth_view,
     pocket_cells,
     pocket_known,
@@ -238,6 +239,11 @@ class Agent:
         # Per obstacle, the cells a narrow mouth closes off that can still be sensed
         # (flat indices), and for each the point to sense it from (enclosure.sensed_from).
         self._behind: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+        # Corner chords whose pocket was not yet identified, one a corner, and the pockets'
+        # unidentified cells with the corner's view (recognition.corner_views).
+        self._pending: dict[int, list[np.ndarray]] = {}
+        self._corner_views: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+        self._pending_keys: dict[int, set[tuple[int, int, int, int]]] = {}
         self._view_cached: tuple[tuple[int, int], np.ndarray | None] = ((-1, -1), None)
         self._behind_version = 0
         self._target_count = 0
@@ -445,7 +451,8 @@ class Agent:
         of a mouth is never kept (``recognition.enclosure_fill``). A corner
         whose pocket reaches farther than r_s from the sample at the jump
         counts when every cell of the pocket is identified on this agent's map
-        (``recognition.chord_pocket_known``).
+        (``recognition.chord_pocket_known``), at the jump or, with
+        ``recognition.corner_views``, later (:meth:`_settle_pending`).
         """
         p = self.p.copy()
         r_s = self.cfg.sensing.r_s
@@ -468,16 +475,65 @@ class Agent:
                 # the corner beyond r_s of this sample
                 chord = corner_chord(ps, qs, math.inf, one_foot=one_foot)
                 if chord is not None and not pocket_known(self.map.m, self.world.grid, chord):
+                    if self.cfg.recognition.corner_views:
+                        self._pending_chord(k, chord)  # counted once its pocket is identified
                     chord = None
             if chord is None:
                 (_, _, q0), (_, _, q3) = trail[0], trail[3]
                 if np.array_equal(q0, q1) and np.array_equal(q2, q3):
                     self._narrow_mouth(k, q1, q2, p1)  # off one vertex onto another: a mouth
                 continue
-            a, b, c = chord
-            if self.chords.add(k, np.array([a, b, c])):
-                length = math.hypot(*(b - a))
-                self._event("corner_chord", k, f"{length:.2f} m, corner ({c[0]:.2f}, {c[1]:.2f})")
+            self._keep_chord(k, np.array(chord))
+
+    def _pending_chord(self, k: int, chord: tuple[np.ndarray, ...]) -> None:
+        """Keep a corner chord of obstacle k whose pocket is not yet identified on this map."""
+        tri = np.array(chord, dtype=float)
+        key = tuple(int(v) for v in np.floor(tri[2] / self.chords.spacing))  # one per corner
+        keys = self._pending_keys.setdefault(k, set())
+        if key not in keys:
+            keys.add(key)
+            self._pending.setdefault(k, []).append(tri)
+
+    def _settle_pending(self) -> None:
+        """Count each pending corner chord whose pocket is now identified (``corner_views``).
+
+        The test of :meth:`corner_chords`, made again as the map grows. The
+        pocket's cells next to the corner are sensed only from within about
+        d_tan sqrt(2) of it, closer than an agent following at d_tan or passing
+        in TRACK comes, so each still unidentified pocket cell is tracked
+        straight to the corner's view (:func:`corner_view`, d_o from both
+        sides), as :meth:`_view_for` does for the cells behind a narrow mouth.
+        """
+        grid = self.world.grid
+        d_o = self.cfg.control.d_o
+        for k in sorted(self._pending):
+            left, cells, views = [], [], []
+            for tri in self._pending[k]:
+                if pocket_known(self.map.m, grid, tri):
+                    self._keep_chord(k, tri)
+                    continue
+                left.append(tri)
+                view = corner_view(tri, d_o)
+                if view is None:
+                    continue
+                unknown = np.flatnonzero(
+                    pocket_cells(grid, tri.reshape(1, 3, 2)) & (self.map.m == UNIDENTIFIED)
+                )
+                cells.append(unknown)
+                views.append(np.repeat(view[None, :], len(unknown), axis=0))
+            self._pending[k] = left
+            if cells:
+                self._corner_views[k] = (np.concatenate(cells), np.concatenate(views))
+            else:
+                self._corner_views.pop(k, None)
+            self._behind_version += 1
+
+    def _keep_chord(self, k: int, tri: np.ndarray) -> None:
+        """Store a corner chord (a, b, corner) of obstacle k, logged the first time."""
+        if self.chords.add(k, tri):
+            (a, b, c) = tri
+            length = math.hypot(*(b - a))
+            self._event("corner_chord", k, f"{length:.2f} m, corner ({c[0]:.2f}, {c[1]:.2f})")
 
     def _narrow_mouth(self, k: int, a: np.ndarray, b: np.ndarray, p: np.ndarray) -> None:
         """Keep a jump a-b of obstacle k's closest point, seen from p, that no agent can pass.
@@ -506,6 +562,8 @@ class Agent:
         """
         rc = self.cfg.recognition
         grid = self.world.grid
+        if self._pending:
+            self._settle_pending()
         for k in sorted((self._concave | self._irregular) & set(self.boundary.obstacles)):
             key = (
                 self.boundary.version.get(k, 0),
@@ -789,7 +847,7 @@ class Agent:
             r, c = self.world.grid.cell_index(float(q[0]), float(q[1]))
             i = r * self.world.grid.nx + c
             view = None
-            for idx, views in self._behind.values():
+            for idx, views in [*self._behind.values(), *self._corner_views.values()]:
                 at = np.flatnonzero(idx == i)
                 if len(at):
                     view = views[at[0]]
@@ -877,7 +935,7 @@ class Agent:
         yield at_phase(env, CONTROL)
         while True:
             target = self._target if self._target is not None else self.p
-            view = self._view_for(target) if self._behind else None
+            view = self._view_for(target) if self._behind or self._corner_views else None
             if view is not None:
                 target = view  # a cell behind a narrow mouth: sensed from its view
                 if not self._line_occupied(self.p, view):
