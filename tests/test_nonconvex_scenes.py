@@ -10,12 +10,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from hypothesis import assume, given, settings
+from hypothesis import assume, example, given, settings
 from hypothesis import strategies as st
 
 import des_swarm as ds
 from des_swarm.config import ObstacleSpec, WorldConfig
-from des_swarm.model.enclosure import corner_chord
+from des_swarm.model.enclosure import POCKET_REACH, corner_chord
 from des_swarm.model.polygons import signed_area
 from des_swarm.model.recognition import jump_shows_concave
 from des_swarm.model.world import WALL, World
@@ -389,13 +389,16 @@ def _follow(
     sense=st.sampled_from([-1, 1]),
     weave=st.floats(0.0, 2.0),
 )
+@example(family="U", shape_seed=2048, d=9.0, sense=-1, weave=1.0)  # a U's parallel arms
 def test_every_corner_chord_of_a_walk_has_a_true_concave_corner(
     family, shape_seed, d, sense, weave
 ):
     """A walk round a generated polygon at a distance d (0.1 m a sample), as an agent
-    follows one: every chord ``enclosure.corner_chord`` gives, with no range limit and one
-    foot a side, has its corner C at a reflex vertex of the polygon and its ends on that
-    vertex's two sides.
+    follows one: every chord ``enclosure.corner_chord`` gives, within the reach the agents
+    allow a corner beyond r_s (``POCKET_REACH`` r_s, r_s = 10 m) and one foot a side, has
+    its corner C at a reflex vertex of the polygon and its ends on that vertex's two sides.
+    With no range limit, the two near-parallel arms of a U (shape seed 2048, d = 9 m) gave
+    a "corner" 300 km away.
 
     The mouths of U's and the tips of short arms must give none (a wrong chord would close
     a notch); ``corner_chord`` only ever sees exact closest points, as the agents do. When
@@ -417,7 +420,7 @@ def test_every_corner_chord_of_a_walk_has_a_true_concave_corner(
     for i in range(len(p) - 3):
         if not jump_shows_concave(p[i + 1], q[i + 1], p[i + 2], q[i + 2]):
             continue
-        chord = corner_chord(p[i : i + 4], q[i : i + 4], math.inf)
+        chord = corner_chord(p[i : i + 4], q[i : i + 4], POCKET_REACH * 10.0)
         if chord is None:
             continue
         a_end, b_end, corner = chord

@@ -266,6 +266,13 @@ def mouth_view(a: np.ndarray, b: np.ndarray, p: np.ndarray, d_o: float) -> np.nd
     return mid + np.sqrt(max(d_o * d_o - half * half, 0.0)) * n
 
 
+POCKET_REACH = 2.0
+"""How far out (in r_s) the corner of a jump may lie when its pocket must be identified instead
+(``recognition.chord_pocket_known``): two sides' lines that meet farther away are walls near
+parallel (a notch, or the two arms of a U), not a corner. A right-angled corner passed at
+9.5 m lies 13.4 m away; a 60 degree wedge passed at 9 m, 18 m."""
+
+
 def corner_view(chord: np.ndarray, d_o: float) -> np.ndarray | None:
     """The point d_o from both sides of a concave corner, on its bisector, in the free wedge.
 

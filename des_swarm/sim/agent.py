@@ -63,6 +63,7 @@ from ..model import targeting
 from ..model.circumnavigation import ROUND, TRACK, Circumnavigator
 from ..model.circumnavigation import Params as NavParams
 from ..model.enclosure import (
+    POCKET_REACH,
     ChordStore,
     corner_chord,
     corner_view,
@@ -472,8 +473,8 @@ class Agent:
             ps, qs = np.array([s[1] for s in trail]), np.array([s[2] for s in trail])
             chord = corner_chord(ps, qs, r_s, one_foot=one_foot)
             if chord is None and self.cfg.recognition.chord_pocket_known:
-                # the corner beyond r_s of this sample
-                chord = corner_chord(ps, qs, math.inf, one_foot=one_foot)
+                # the corner beyond r_s of this sample, within POCKET_REACH r_s
+                chord = corner_chord(ps, qs, POCKET_REACH * r_s, one_foot=one_foot)
                 if chord is not None and not pocket_known(self.map.m, self.world.grid, chord):
                     if self.cfg.recognition.corner_views:
                         self._pending_chord(k, chord)  # counted once its pocket is identified
