@@ -24,7 +24,8 @@ MODEL_VERSION = 3
 """Changes whenever the same config and seed would give different results (see above).
 
 3: cells narrow mouths close off that a reachable point senses stay targets
-(``recognition.settle_views``).
+(``recognition.settle_views``), narrow mouths are sent to teammates, and corner chords
+wait for their pockets, sensed from the corners' views (``recognition.corner_views``).
 
 2: the hull closure's cluster exception tests the whole unsampled stretch, and corner
 chords need one foot a side (``recognition.chord_one_foot``). Version 1 also covered

@@ -507,19 +507,19 @@ class Agent:
         """
         grid = self.world.grid
         d_o = self.cfg.control.d_o
+        flat = self.map.m.reshape(-1)
         for k in sorted(self._pending):
             left, cells, views = [], [], []
             for tri in self._pending[k]:
-                if pocket_known(self.map.m, grid, tri):
+                pocket = np.flatnonzero(pocket_cells(grid, tri.reshape(1, 3, 2)))
+                unknown = pocket[flat[pocket] == UNIDENTIFIED]  # pocket_known, cell by cell
+                if len(unknown) == 0:
                     self._keep_chord(k, tri)
                     continue
                 left.append(tri)
                 view = corner_view(tri, d_o)
                 if view is None:
                     continue
-                unknown = np.flatnonzero(
-                    pocket_cells(grid, tri.reshape(1, 3, 2)) & (self.map.m == UNIDENTIFIED)
-                )
                 cells.append(unknown)
                 views.append(np.repeat(view[None, :], len(unknown), axis=0))
             self._pending[k] = left
@@ -835,13 +835,15 @@ class Agent:
         return value
 
     def _view_for(self, q: np.ndarray) -> np.ndarray | None:
-        """Where to sense the target cell holding ``q`` from, if a narrow mouth closes it off.
+        """Where to sense the target cell holding ``q`` from: behind a mouth, or in a pocket.
 
         Of the cells a mouth narrower than 2 d_o closes off, those within r_s of
         a point of clearance d_o (the mouth's :func:`mouth_view`, or d_o out from
         the nearest sensed boundary point: :func:`sensed_from`) are not settled:
         an agent senses them from that point only, closer to the obstacle than
-        circumnavigation's d_tan. Cached per target and per update of the cells.
+        circumnavigation's d_tan. The unidentified cells of a waiting corner
+        chord's pocket are sensed from the corner's view (:meth:`_settle_pending`).
+        Cached per target and per update of the cells.
         """
         key = (self._target_count, self._behind_version)
         if self._view_cached[0] != key:
@@ -938,7 +940,7 @@ class Agent:
             target = self._target if self._target is not None else self.p
             view = self._view_for(target) if self._behind or self._corner_views else None
             if view is not None:
-                target = view  # a cell behind a narrow mouth: sensed from its view
+                target = view  # behind a narrow mouth or in a pocket: sensed from its view
                 if not self._line_occupied(self.p, view):
                     if nav is not None:
                         nav.release()  # closer than d_tan is the point: no circumnavigation
