@@ -154,3 +154,32 @@ def test_every_receiver_is_accounted_for():
     assert len(m) == r.summary["messages_delivered"] + r.summary["messages_dropped"]
     per_msg = m.groupby(["kind", "sender", "seq"]).size()
     assert set(per_msg[per_msg.index.get_level_values("kind") == "beacon"]) == {2}
+
+
+@pytest.mark.parametrize("loss", [0.0, 0.3, 1.0])
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_the_in_range_index_delivers_what_the_arrays_deliver(loss, seed):
+    """A large team's broadcasts through the index: the same log, counts and inboxes."""
+    rng = np.random.default_rng(seed)
+    n = 150
+    start = rng.uniform(-150, 150, (n, 2))
+    runs = []
+    for indexed in (False, True):
+        p = start.copy()
+        env = simpy.Environment()
+        ch = Channel(env, RadioConfig(range=40.0, loss=loss), p, np.random.SeedSequence(seed),
+                     near_index=indexed)  # fmt: skip
+        inboxes = [simpy.Store(env) for _ in range(n)]
+        radios = [ch.attach(i, box) for i, box in enumerate(inboxes)]
+        for step in range(3):  # send, move, send again: the index follows the positions
+            for i in range(0, n, 7):
+                radios[i].send("beacon", b"b")
+                radios[i].send("map", b"m", dest=(i + 1) % n)
+            env.run(until=env.now + 1)
+            p += 15.0 * (step + 1) * np.cos(np.arange(n))[:, None]
+            ch.moved()
+        counts = (ch.delivered, ch.dropped, ch.out_of_range)
+        runs.append((ch.records, counts, [len(b.items) for b in inboxes]))
+    assert runs[0] == runs[1]
+    delivered, _, out_of_range = runs[0][1]
+    assert out_of_range > 0 and (delivered > 0) == (loss < 1.0)

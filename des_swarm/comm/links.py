@@ -44,6 +44,19 @@ class Bernoulli:
         """:meth:`lost` for many receivers at once: the same draws, in order."""
         return self.rng.random(len(receivers)) < self.p
 
+    def lost_among(self, count: int, picked: np.ndarray) -> np.ndarray:
+        """The verdicts of :meth:`lost_many` over ``count`` receivers, at positions ``picked``.
+
+        The stream advances as it does for ``count`` receivers. With ``p`` 0 or 1
+        no draw is made: the verdicts do not depend on the draws, and nothing else
+        reads this stream.
+        """
+        if self.p <= 0.0:
+            return np.zeros(len(picked), dtype=bool)
+        if self.p >= 1.0:
+            return np.ones(len(picked), dtype=bool)
+        return (self.rng.random(count) < self.p)[picked]
+
 
 class LogDistance:
     """Distance-dependent loss: log-distance path loss, then PER from the SNR.

@@ -30,7 +30,14 @@ keeps its meaning (one row per message and receiver, with its outcome) for
 every reception that could have happened, and a broadcast no longer costs
 a record per agent of the team. A message addressed to one receiver is
 always logged. The link model still draws for every addressed receiver, so
-the loss streams are those of the per-receiver loop.
+the loss streams are those of the per-receiver loop. In a team of more than
+``NEAR_INDEX_MIN`` agents a broadcast reads only the agents that may be in
+its sender's range: the channel keeps the pairs a k-d tree finds within
+``radio.range``, built once for each set of positions (the simulation calls
+:meth:`Channel.moved` after every physics step), so a round of beacons costs
+the pairs in range rather than n^2; with the Bernoulli link the verdicts are
+drawn as for every receiver (``lost_among``), and none are drawn when the
+loss is 0 or 1. Faults and the other link models take the array path.
 
 **No radio.** With ``radio.enabled = false`` or ``radio.range = 0`` the agents
 carry no radio: :meth:`Radio.send` does nothing and nothing is counted
@@ -183,6 +190,10 @@ def link_pairs(
     return i[ok], j[ok]
 
 
+NEAR_INDEX_MIN = 64
+"""Teams larger than this deliver broadcasts through the in-range index (``near_index``)."""
+
+
 class Channel:
     """The medium: knows where the radios are, delivers what they send, arbitrates the air.
 
@@ -195,6 +206,9 @@ class Channel:
         world: Obstacle geometry, needed for ``radio.line_of_sight``.
         faults: The schedule of blackouts and failures (default: none).
         log_out_of_range: Also log a broadcast's out-of-range receivers, one row each.
+        near_index: Deliver broadcasts through an index of who may be in range of
+            whom (teams of more than ``NEAR_INDEX_MIN``); the owner of ``positions``
+            then calls :meth:`moved` after every change of them.
     """
 
     def __init__(
@@ -207,6 +221,7 @@ class Channel:
         world: World | None = None,
         faults: Faults | None = None,
         log_out_of_range: bool = False,
+        near_index: bool = False,
     ):
         if cfg.line_of_sight and world is None:
             raise ValueError("radio.line_of_sight needs the world's obstacles: pass world=")
@@ -239,6 +254,10 @@ class Channel:
         self._waiting: list[tuple[int, simpy.Event]] = []
         everyone = np.arange(n)
         self._others = [np.delete(everyone, i) for i in range(n)] if n <= 2048 else None
+        # Who may be in range of whom, built once per set of positions (moved() drops it):
+        # a broadcast then reads only its sender's candidates (see the module notes).
+        self._indexed = near_index and n > NEAR_INDEX_MIN and math.isfinite(cfg.range)
+        self._near: tuple[np.ndarray, np.ndarray] | None = None
 
     def attach(self, owner: int, inbox: simpy.Store) -> Radio:
         """Give agent ``owner`` a radio whose receptions go to ``inbox``."""
@@ -307,6 +326,13 @@ class Channel:
         Array operations over all addressed receivers; a Python step per receiver
         only for those in range or with their radio off (see the module notes).
         """
+        if self.faults is None and hasattr(link, "lost_among"):
+            if msg.dest is not None:
+                self._deliver_to(msg, link, np.array([msg.dest]), 1)
+                return
+            if self._indexed and not self.log_out_of_range:
+                self._deliver_to(msg, link, self._in_reach(msg.sender), len(self.positions) - 1)
+                return
         now = self.env.now
         p = self.positions
         rxs = self.receivers(msg)
@@ -344,16 +370,83 @@ class Channel:
             elif lost[k]:
                 self.drop(msg, rx, LOST, now)
             else:
-                self.delivered += 1
-                old = self.heard[rx, msg.sender]
-                if old == -math.inf:
-                    self._heard_pairs += 1
-                    self._heard_sum += t
-                else:
-                    self._heard_sum += t - old
-                self.heard[rx, msg.sender] = t
-                self._log(msg, rx, DELIVERED, "", now)
-                self.radios[rx].inbox.put(msg)
+                self._hand(msg, rx, t, now)
+
+    def _deliver_to(self, msg: Message, link: LinkModel, cand: np.ndarray, count: int) -> None:
+        """:meth:`deliver` with no faults, given the receivers that may be in range.
+
+        ``cand``: those of the addressed receivers that may be in range, ascending,
+        of ``count`` addressed in all (the others are out of range). The same tests
+        and verdicts as :meth:`deliver`'s arrays, on the candidates only: the link
+        model's ``lost_among`` draws as its ``lost_many`` would for all ``count``,
+        so the loss streams are the same.
+        """
+        now = self.env.now
+        p = self.positions
+        src = p[msg.sender]
+        dx = p[cand, 0] - src[0]
+        dy = p[cand, 1] - src[1]
+        near = dx * dx + dy * dy < self._range2
+        # The ranks of the candidates among all addressed receivers (the sender left out).
+        rank = cand if msg.dest is not None else cand - (cand > msg.sender)
+        lost = link.lost_among(count, rank[near] if msg.dest is None else near.nonzero()[0])
+        rxs = cand[near]
+        n_far = count - len(rxs)
+        self.out_of_range += n_far
+        if n_far:
+            if msg.dest is None:
+                self.dropped += n_far  # counted, not logged
+            else:
+                self.drop(msg, int(cand[0]), OUT_OF_RANGE, now)
+        if len(rxs) == 0:
+            return
+        blocked = self.blocked(msg.sender, rxs) if self.world is not None else None
+        t = seconds(now)
+        for k, rx in enumerate(rxs.tolist()):
+            if blocked is not None and blocked[k]:
+                self.drop(msg, rx, BLOCKED, now)
+            elif lost[k]:
+                self.drop(msg, rx, LOST, now)
+            else:
+                self._hand(msg, rx, t, now)
+
+    def _hand(self, msg: Message, rx: int, t: float, now: int) -> None:
+        """``rx`` gets ``msg`` (at ``t`` s, tick ``now``): its inbox, the log and the counts."""
+        self.delivered += 1
+        old = self.heard[rx, msg.sender]
+        if old == -math.inf:
+            self._heard_pairs += 1
+            self._heard_sum += t
+        else:
+            self._heard_sum += t - old
+        self.heard[rx, msg.sender] = t
+        self._log(msg, rx, DELIVERED, "", now)
+        self.radios[rx].inbox.put(msg)
+
+    def moved(self) -> None:
+        """The positions changed: the index of who may be in range of whom is stale."""
+        self._near = None
+
+    def _in_reach(self, i: int) -> np.ndarray:
+        """Agents that may be within ``radio.range`` of ``i`` now, ascending (not ``i``).
+
+        A superset of those in range: the pairs a k-d tree finds within the range
+        widened by a relative 1e-9 (``scipy.spatial.cKDTree.query_pairs``), so
+        rounding in the tree never hides a receiver; :meth:`_deliver_to` applies
+        the exact test. Built once for each set of positions.
+        """
+        if self._near is None:
+            from scipy.spatial import cKDTree
+
+            n = len(self.positions)
+            reach = self.cfg.range * (1 + 1e-9)
+            pairs = cKDTree(self.positions).query_pairs(reach, output_type="ndarray")
+            a = np.concatenate((pairs[:, 0], pairs[:, 1]))
+            b = np.concatenate((pairs[:, 1], pairs[:, 0]))
+            order = np.lexsort((b, a))
+            self._near = (np.searchsorted(a[order], np.arange(n + 1)), b[order].astype(np.intp))
+        starts, near = self._near
+        return near[starts[i] : starts[i + 1]]
 
     def drop(self, msg: Message, rx: int, reason: str, now: int) -> None:
         """Record that ``rx`` did not get ``msg``."""

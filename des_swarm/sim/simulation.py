@@ -119,6 +119,7 @@ class Simulation:
             world=self.world,
             faults=self.faults,
             log_out_of_range=cfg.metrics.log_out_of_range,
+            near_index=True,
         )
         self.steps = 0
         self.knowledge = TeamKnowledge(self.world.grid.shape)  # for redundant sensing
@@ -242,7 +243,7 @@ class Simulation:
         cfg = self.cfg
         dt = cfg.sim.dt
         period = ticks(dt)
-        state, sensors = self.state, self.sensors
+        state, sensors, channel = self.state, self.sensors, self.channel
         c = sensors.contact
         gains = np.array(dataclasses.astuple(self.gains), dtype=float)
         step = np.zeros_like(state.p)
@@ -269,6 +270,7 @@ class Simulation:
                 step,
             )
             self.steps += 1
+            channel.moved()
             sensors.refresh()
             self.recorder.after_step(step)
             if sensors.min_obstacle < d_tan:
