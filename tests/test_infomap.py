@@ -16,6 +16,7 @@ from des_swarm.model.infomap import (
     OCCUPIED,
     UNIDENTIFIED,
     InformationMap,
+    PeerView,
     join,
     join_all,
     join_into,
@@ -403,8 +404,9 @@ def test_delta_is_what_the_view_lacks_in_the_window_and_joins_it(mine, view, win
     rows, cols = slice(min(a, b), max(a, b)), slice(min(c, d), max(c, d))
     m = InformationMap(_grid(7, 9))
     m.m[:] = mine
-    got_view = view.copy()
-    got = m.delta(got_view, (rows, cols), tell_all=tell_all)
+    peer = PeerView.of(view)
+    got = m.delta(peer, (rows, cols), tell_all=tell_all)
+    got_view = peer.grid()
     tell = np.zeros((7, 9), bool)
     tell[rows, cols] = ((mine != 0) if tell_all else newer(mine, view))[rows, cols]
     told = np.where(tell, mine, 0).astype(np.int8)
@@ -449,9 +451,10 @@ def test_delta_since_is_what_a_peer_that_had_the_map_lacks(before, after, noise,
             region, slice(rows.start + 20, rows.stop + 20), slice(cols.start + 25, cols.stop + 25)
         )
     old_view = view.copy()
-    got = m.delta_since(view, since if not tell_all else 0, tell_all=tell_all)
+    peer = PeerView.of(view)
+    got = m.delta_since(peer, since if not tell_all else 0, tell_all=tell_all)
     told = np.where((m.m != 0) if tell_all else newer(m.m, old_view), m.m, 0).astype(np.int8)
-    np.testing.assert_array_equal(view, join(old_view, m.m))
+    np.testing.assert_array_equal(peer.grid(), join(old_view, m.m))
     if not told.any():
         assert got is None
         return
@@ -460,3 +463,26 @@ def test_delta_since_is_what_a_peer_that_had_the_map_lacks(before, after, noise,
     placed[r0 : r0 + region.shape[0], c0 : c0 + region.shape[1]] = region
     np.testing.assert_array_equal(placed, told)
     assert region[0].any() and region[-1].any() and region[:, 0].any() and region[:, -1].any()
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    grid=hnp.arrays(np.int8, st.tuples(st.integers(1, 40), st.integers(1, 40)), elements=VALUES),
+    region=hnp.arrays(np.int8, (5, 6), elements=VALUES),
+    corner=st.tuples(st.integers(0, 35), st.integers(0, 34)),
+)
+def test_a_peer_view_is_the_grid_it_holds_tile_by_tile(grid, region, corner):
+    """PeerView.of and grid() are inverse, and a merge joins the region into the view."""
+    view = PeerView.of(grid)
+    np.testing.assert_array_equal(view.grid(), grid)
+    assert view.tiles.shape[2:] == (16, 16)
+    ny, nx = grid.shape
+    r0, c0 = min(corner[0], ny - 1), min(corner[1], nx - 1)
+    region = region[: ny - r0, : nx - c0]
+    m = InformationMap(_grid(ny, nx))
+    m.merge(region, slice(r0, r0 + region.shape[0]), slice(c0, c0 + region.shape[1]), also=view)
+    expect = grid.copy()
+    window = (slice(r0, r0 + region.shape[0]), slice(c0, c0 + region.shape[1]))
+    expect[window] = join(grid[window], region)
+    np.testing.assert_array_equal(view.grid(), expect)
+    np.testing.assert_array_equal(m.m[window], join(np.zeros_like(region), region))

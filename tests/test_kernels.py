@@ -177,7 +177,7 @@ def test_hull_kernel_matches_the_monotone_chain(kind):
 
 
 def test_merge_with_a_view_is_merge_then_join_into():
-    from des_swarm.model.infomap import InformationMap, join_into
+    from des_swarm.model.infomap import InformationMap, PeerView, join_into
 
     rng = np.random.default_rng(7)
     grid = World(ds.load().world).grid
@@ -189,13 +189,13 @@ def test_merge_with_a_view_is_merge_then_join_into():
         rows, cols = slice(r0, r0 + 15), slice(c0, c0 + 12)
         one, two = InformationMap(grid), InformationMap(grid)
         one.m[:], two.m[:] = base, base
-        v1, v2 = view0.copy(), view0.copy()
+        v1, v2 = view0.copy(), PeerView.of(view0)
         n1 = one.merge(region, rows, cols)
         join_into(v1, region, rows, cols)
         n2 = two.merge(region, rows, cols, also=v2)
         assert n1 == n2
         np.testing.assert_array_equal(one.m, two.m)
-        np.testing.assert_array_equal(v1, v2)
+        np.testing.assert_array_equal(v1, v2.grid())
         for name in ("row_change", "col_change", "tile_change"):
             np.testing.assert_array_equal(getattr(one, name), getattr(two, name))
 

@@ -9,18 +9,17 @@ does not depend on the order, repetition or delay of map messages.
 
 from __future__ import annotations
 
+import mmap
+
 import numpy as np
 
-from .kernels import delta_tiles, delta_window, merge_window, touch_hits
+from .kernels import TILE, delta_tiles, delta_window, merge_window, touch_hits
 from .kernels import sense_disc as _sense_disc
 from .world import Grid
 
 UNIDENTIFIED = 0
 IDENTIFIED = 1
 OCCUPIED = -1
-
-TILE = 16
-"""Side (cells) of the tiles whose changes a map records for its deltas."""
 
 
 def rank(m: np.ndarray) -> np.ndarray:
@@ -45,8 +44,56 @@ def join_all(maps: list[np.ndarray]) -> np.ndarray:
     return r.view(np.int8)
 
 
-_NO_VIEW = np.zeros((0, 0), dtype=np.uint8)
+_NO_VIEW = np.zeros((0, 0, TILE, TILE), dtype=np.uint8)
 _NO_TILES = np.zeros((0, 0), dtype=np.int64)
+
+
+class PeerView:
+    """What a peer is known to have: a map of the grid's shape, stored tile by tile.
+
+    ``tiles[a, b]`` holds the ``TILE`` x ``TILE`` cells from row ``a * TILE`` and
+    column ``b * TILE`` (the grid padded to whole tiles). A view is written only
+    where maps were exchanged with that peer, and a large team holds thousands of
+    views: stored tile by tile, the cells one exchange writes lie together, and
+    the memory a view takes is the pages of the tiles written (see
+    :func:`lazy_zeros`), not a page for every few rows the exchange crosses.
+    """
+
+    def __init__(self, shape: tuple[int, int]):
+        self.shape = shape
+        self.tiles = lazy_zeros((-(-shape[0] // TILE), -(-shape[1] // TILE), TILE, TILE))
+
+    @classmethod
+    def of(cls, grid: np.ndarray) -> PeerView:
+        """A view holding the int8 map ``grid``."""
+        view = cls(grid.shape)
+        ny, nx = grid.shape
+        padded = np.zeros((view.tiles.shape[0] * TILE, view.tiles.shape[1] * TILE), np.int8)
+        padded[:ny, :nx] = grid
+        view.tiles[:] = padded.reshape(view.tiles.shape[0], TILE, -1, TILE).swapaxes(1, 2)
+        return view
+
+    def grid(self) -> np.ndarray:
+        """The view as an int8 map of the grid's shape (a copy)."""
+        nty, ntx = self.tiles.shape[:2]
+        full = self.tiles.swapaxes(1, 2).reshape(nty * TILE, ntx * TILE)
+        return full[: self.shape[0], : self.shape[1]].copy()
+
+
+def lazy_zeros(shape: tuple[int, ...]) -> np.ndarray:
+    """An int8 array of zeros whose memory is taken only by the pages written.
+
+    Large arrays live on an anonymous memory map (fresh zero pages until
+    written): ``np.zeros`` gives that only while the allocator happens to map
+    the block, not once freed blocks are reused.
+    """
+    size = int(np.prod(shape))
+    if size >= 1 << 16:
+        try:
+            return np.frombuffer(mmap.mmap(-1, size), dtype=np.int8).reshape(shape)
+        except OSError:  # out of memory maps: an ordinary array
+            pass
+    return np.zeros(shape, dtype=np.int8)
 
 
 def join_into(m: np.ndarray, region: np.ndarray, rows: slice, cols: slice) -> None:
@@ -181,20 +228,19 @@ class InformationMap:
         region: np.ndarray,
         rows: slice = slice(None),
         cols: slice = slice(None),
-        also: np.ndarray | None = None,
+        also: PeerView | None = None,
     ) -> int:
         """Join a received map region (the window ``rows`` x ``cols``) into M_i.
 
-        Only the window is read and written. ``also``: a grid (e.g. what the sender
-        is known to have) that the region is joined into as well, in the same pass
-        (:func:`join_into` of it, without the bookkeeping). Returns the number of
-        cells of M_i that changed.
+        Only the window is read and written. ``also``: a view (what the sender is
+        known to have) that the region is joined into as well, in the same pass.
+        Returns the number of cells of M_i that changed.
         """
         r0, c0 = _corner(self.m.shape, region.shape, rows, cols)
         region = np.ascontiguousarray(region)
         rows_hit = np.zeros(region.shape[0], dtype=np.bool_)
         cols_hit = np.zeros(region.shape[1], dtype=np.bool_)
-        view = _NO_VIEW if also is None else rank(also)
+        view = _NO_VIEW if also is None else rank(also.tiles)
         n = merge_window(
             rank(self.m), view, rank(region), r0, c0, rows_hit, cols_hit,
             self.tile_change, self.changes + 1, TILE,
@@ -204,7 +250,7 @@ class InformationMap:
         return n
 
     def delta_since(
-        self, view: np.ndarray, changes: int, tell_all: bool = False
+        self, view: PeerView, changes: int, tell_all: bool = False
     ) -> tuple[np.ndarray, int, int] | None:
         """:meth:`delta` over the tiles changed after the count was ``changes``.
 
@@ -214,19 +260,19 @@ class InformationMap:
         cost follows the changed tiles, not the grid.
         """
         region, a0, b0 = delta_tiles(
-            rank(self.m), rank(view), self.tile_change, changes, TILE, tell_all
+            rank(self.m), rank(view.tiles), self.tile_change, changes, tell_all
         )
         if region.size == 0:
             return None
         return region.view(np.int8), int(a0), int(b0)
 
     def delta(
-        self, view: np.ndarray, window: tuple[slice, slice], tell_all: bool = False
+        self, view: PeerView, window: tuple[slice, slice], tell_all: bool = False
     ) -> tuple[np.ndarray, int, int] | None:
         """What to send a peer known to have ``view``, and join it into ``view``.
 
         Args:
-            view: What the peer is known to have (grid shape, int8); updated in place.
+            view: What the peer is known to have; updated in place.
             window: The rows and columns to look at (e.g. :meth:`window_changed_since`).
             tell_all: Send every known cell of the window, not only those the view lacks.
 
@@ -237,7 +283,7 @@ class InformationMap:
         rows, cols = window
         r0, r1, _ = rows.indices(self.grid.ny)
         c0, c1, _ = cols.indices(self.grid.nx)
-        region, a0, b0 = delta_window(rank(self.m), rank(view), r0, r1, c0, c1, tell_all)
+        region, a0, b0 = delta_window(rank(self.m), rank(view.tiles), r0, r1, c0, c1, tell_all)
         if region.size == 0:
             return None
         return region.view(np.int8), int(a0), int(b0)

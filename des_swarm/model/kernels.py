@@ -503,21 +503,26 @@ def best_cell(m, r0, r1, c0, c1, xc, yc, p, p_t, neighbours, exclude, exclude_ra
 
 # -- information maps (Sec. 4.2) ---------------------------------------------------------------
 # Maps enter as their lattice rank (``infomap.rank``: uint8 views, 0 < 1 < 255), so the join
-# is a maximum and "knows more" is a plain comparison.
+# is a maximum and "knows more" is a plain comparison. A peer's view is stored tile by tile
+# (``infomap.PeerView``): cell (r, c) is ``view[r // TILE, c // TILE, r % TILE, c % TILE]``.
+TILE = 16
+"""Side (cells) of a map's tiles: the unit of its change record and of a peer view's storage."""
+
+
 @njit(cache=True)
 def delta_window(mine, view, r0, r1, c0, c1, tell_all):
     """The cells of ``mine[r0:r1, c0:c1]`` to send to a peer known to have ``view``.
 
     A cell is told if ``mine`` knows it and (``tell_all``) or it ranks above the
-    view. Returns (region, row, col): the told cells cut to their bounding box
-    (0 elsewhere) and its corner, or an empty region if nothing is told. The view
-    is joined with what is told, in place.
+    view (tile by tile, see above). Returns (region, row, col): the told cells cut
+    to their bounding box (0 elsewhere) and its corner, or an empty region if
+    nothing is told. The view is joined with what is told, in place.
     """
     a0, a1, b0, b1 = r1, r0, c1, c0
     for r in range(r0, r1):
         for c in range(c0, c1):
             x = mine[r, c]
-            if x != 0 and (tell_all or x > view[r, c]):
+            if x != 0 and (tell_all or x > view[r // TILE, c // TILE, r % TILE, c % TILE]):
                 a0 = min(a0, r)
                 a1 = max(a1, r + 1)
                 b0 = min(b0, c)
@@ -528,11 +533,19 @@ def delta_window(mine, view, r0, r1, c0, c1, tell_all):
     for r in range(a0, a1):
         for c in range(b0, b1):
             x = mine[r, c]
-            if x != 0 and (tell_all or x > view[r, c]):
-                region[r - a0, c - b0] = x
-                if x > view[r, c]:
-                    view[r, c] = x
+            if x != 0:
+                _tell(x, view, r, c, tell_all, region, r - a0, c - b0)
     return region, a0, b0
+
+
+@njit(cache=True)
+def _tell(x, view, r, c, tell_all, region, i, j):
+    """Put known cell (r, c) of value ``x`` in ``region[i, j]`` if it is told; join the view."""
+    v = view[r // TILE, c // TILE, r % TILE, c % TILE]
+    if tell_all or x > v:
+        region[i, j] = x
+        if x > v:
+            view[r // TILE, c // TILE, r % TILE, c % TILE] = x
 
 
 @njit(cache=True)
@@ -543,8 +556,8 @@ def merge_window(m, view, region, r0, c0, rows_hit, cols_hit, tile_change, count
     column of the region) mark the rows and columns that changed, and each
     changed cell's tile gets change count ``count`` in ``tile_change`` (only
     those: a region spanning two distant patches marks no tile between them;
-    a ``(0, 0)`` array: no tiles kept). With ``view`` of ``m``'s shape (not
-    ``(0, 0)``), the region is also joined into ``view``, in the same pass.
+    a ``(0, 0)`` array: no tiles kept). With a ``view`` of ``m`` stored tile by
+    tile (not of length 0), the region is also joined into it, in the same pass.
     """
     both = view.shape[0] > 0
     tiles = tile_change.shape[0] > 0
@@ -552,6 +565,8 @@ def merge_window(m, view, region, r0, c0, rows_hit, cols_hit, tile_change, count
     for r in range(region.shape[0]):
         for c in range(region.shape[1]):
             x = region[r, c]
+            if x == 0:
+                continue
             if x > m[r0 + r, c0 + c]:
                 m[r0 + r, c0 + c] = x
                 rows_hit[r] = True
@@ -559,8 +574,10 @@ def merge_window(m, view, region, r0, c0, rows_hit, cols_hit, tile_change, count
                 if tiles:
                     tile_change[(r0 + r) // tile, (c0 + c) // tile] = count
                 n += 1
-            if both and x > view[r0 + r, c0 + c]:
-                view[r0 + r, c0 + c] = x
+            if both:
+                a, b = r0 + r, c0 + c
+                if x > view[a // TILE, b // TILE, a % TILE, b % TILE]:
+                    view[a // TILE, b // TILE, a % TILE, b % TILE] = x
     return n
 
 
@@ -590,8 +607,8 @@ def sense_disc(m, r0, r1, c0, c1, xc, yc, px, py, radius, rows_hit, cols_hit):
 
 
 @njit(cache=True)
-def delta_tiles(mine, view, tile_change, since, tile, tell_all):
-    """:func:`delta_window` over the tiles (``tile`` x ``tile`` cells) changed after ``since``.
+def delta_tiles(mine, view, tile_change, since, tell_all):
+    """:func:`delta_window` over the tiles (``TILE`` x ``TILE`` cells) changed after ``since``.
 
     ``tile_change[a, b]`` is the change count at the last change of tile (a, b).
     Returns (region, row, col) as :func:`delta_window`, and joins the view in place.
@@ -603,10 +620,10 @@ def delta_tiles(mine, view, tile_change, since, tile, tell_all):
         for tb in range(ntx):
             if tile_change[ta, tb] <= since:
                 continue
-            for r in range(ta * tile, min((ta + 1) * tile, ny)):
-                for c in range(tb * tile, min((tb + 1) * tile, nx)):
+            for r in range(ta * TILE, min((ta + 1) * TILE, ny)):
+                for c in range(tb * TILE, min((tb + 1) * TILE, nx)):
                     x = mine[r, c]
-                    if x != 0 and (tell_all or x > view[r, c]):
+                    if x != 0 and (tell_all or x > view[ta, tb, r % TILE, c % TILE]):
                         a0 = min(a0, r)
                         a1 = max(a1, r + 1)
                         b0 = min(b0, c)
@@ -614,17 +631,15 @@ def delta_tiles(mine, view, tile_change, since, tile, tell_all):
     if a1 <= a0:
         return np.zeros((0, 0), dtype=np.uint8), 0, 0
     region = np.zeros((a1 - a0, b1 - b0), dtype=np.uint8)
-    for ta in range(a0 // tile, (a1 - 1) // tile + 1):
-        for tb in range(b0 // tile, (b1 - 1) // tile + 1):
+    for ta in range(a0 // TILE, (a1 - 1) // TILE + 1):
+        for tb in range(b0 // TILE, (b1 - 1) // TILE + 1):
             if tile_change[ta, tb] <= since:
                 continue
-            for r in range(max(ta * tile, a0), min((ta + 1) * tile, a1)):
-                for c in range(max(tb * tile, b0), min((tb + 1) * tile, b1)):
+            for r in range(max(ta * TILE, a0), min((ta + 1) * TILE, a1)):
+                for c in range(max(tb * TILE, b0), min((tb + 1) * TILE, b1)):
                     x = mine[r, c]
-                    if x != 0 and (tell_all or x > view[r, c]):
-                        region[r - a0, c - b0] = x
-                        if x > view[r, c]:
-                            view[r, c] = x
+                    if x != 0:
+                        _tell(x, view, r, c, tell_all, region, r - a0, c - b0)
     return region, a0, b0
 
 

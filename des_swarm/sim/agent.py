@@ -37,7 +37,6 @@ j's ``receive`` joins them into M_j (:meth:`InformationMap.merge`).
 from __future__ import annotations
 
 import math
-import mmap
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -75,7 +74,7 @@ from ..model.enclosure import (
     sensed_from,
     window_fill,
 )
-from ..model.infomap import IDENTIFIED, OCCUPIED, UNIDENTIFIED, InformationMap
+from ..model.infomap import IDENTIFIED, OCCUPIED, UNIDENTIFIED, InformationMap, PeerView
 from ..model.kernels import segment_occupied
 from ..model.recognition import (
     BoundaryStore,
@@ -178,7 +177,7 @@ class Agent:
         self.target_since = 0
         self.neighbours: dict[int, targeting.Report] = {}
         self._heard: dict[int, int] = {}  # tick of the last message from each agent
-        self.peer_view: dict[int, np.ndarray] = {}  # what each peer is known to have
+        self.peer_view: dict[int, PeerView] = {}  # what each peer is known to have
         self._last_full: dict[int, int] = {}
         self._compared: dict[int, int] = {}  # map change count at the last exchange with each peer
         self.targets: list[TargetRecord] = []
@@ -1074,11 +1073,11 @@ class Agent:
         for k, payload in enumerate(packets):
             self.radio.send(MAP, payload, dest=j, part=k, parts=len(packets))
 
-    def _view(self, j: int) -> np.ndarray:
-        """What peer j is known to have (created empty on first use, see :func:`_lazy_zeros`)."""
+    def _view(self, j: int) -> PeerView:
+        """What peer j is known to have (created empty on first use)."""
         view = self.peer_view.get(j)
         if view is None:
-            view = self.peer_view[j] = _lazy_zeros(self.map.m.shape)
+            view = self.peer_view[j] = PeerView(self.map.m.shape)
         return view
 
     def receive(self):
@@ -1134,21 +1133,3 @@ class Agent:
             rows, cols, region = decode_map(msg.payload)
             # The sender has everything it sent: no need to send it back (its view).
             self.map.merge(region, rows, cols, also=self._view(msg.sender))
-
-
-def _lazy_zeros(shape: tuple[int, int]) -> np.ndarray:
-    """An int8 grid of zeros whose memory is taken only by the pages written.
-
-    A peer view is written only in the row bands exchanged with that peer, and a
-    large team holds thousands of views. Large grids therefore live on an
-    anonymous memory map (fresh zero pages until written): ``np.zeros`` gives
-    that only while the allocator happens to map the block, not once freed
-    blocks are reused.
-    """
-    size = shape[0] * shape[1]
-    if size >= 1 << 16:
-        try:
-            return np.frombuffer(mmap.mmap(-1, size), dtype=np.int8).reshape(shape)
-        except OSError:  # out of memory maps: an ordinary array
-            pass
-    return np.zeros(shape, dtype=np.int8)
