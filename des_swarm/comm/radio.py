@@ -190,6 +190,9 @@ def link_pairs(
     return i[ok], j[ok]
 
 
+_FIRST = np.array([0])
+_NONE = np.array([], dtype=np.intp)
+
 NEAR_INDEX_MIN = 64
 """Teams larger than this deliver broadcasts through the in-range index (``near_index``)."""
 
@@ -328,7 +331,7 @@ class Channel:
         """
         if self.faults is None and hasattr(link, "lost_among"):
             if msg.dest is not None:
-                self._deliver_to(msg, link, np.array([msg.dest]), 1)
+                self._deliver_one(msg, link)
                 return
             if self._indexed and not self.log_out_of_range:
                 self._deliver_to(msg, link, self._in_reach(msg.sender), len(self.positions) - 1)
@@ -409,6 +412,25 @@ class Channel:
                 self.drop(msg, rx, LOST, now)
             else:
                 self._hand(msg, rx, t, now)
+
+    def _deliver_one(self, msg: Message, link: LinkModel) -> None:
+        """:meth:`_deliver_to` for a message addressed to one receiver, in scalars."""
+        now = self.env.now
+        p = self.positions
+        rx = msg.dest
+        dx = p[rx, 0] - p[msg.sender, 0]
+        dy = p[rx, 1] - p[msg.sender, 1]
+        near = dx * dx + dy * dy < self._range2
+        lost = link.lost_among(1, _FIRST if near else _NONE)
+        if not near:
+            self.out_of_range += 1
+            self.drop(msg, rx, OUT_OF_RANGE, now)
+        elif self.world is not None and self.blocked(msg.sender, [rx])[0]:
+            self.drop(msg, rx, BLOCKED, now)
+        elif lost[0]:
+            self.drop(msg, rx, LOST, now)
+        else:
+            self._hand(msg, rx, seconds(now), now)
 
     def _hand(self, msg: Message, rx: int, t: float, now: int) -> None:
         """``rx`` gets ``msg`` (at ``t`` s, tick ``now``): its inbox, the log and the counts."""
