@@ -3,7 +3,7 @@
 Usage::
 
     python experiments/benchmark.py [--before DIR] [--quick] [--json OUT.json] [--plot OUT.png]
-                                    [--sweep]
+                                    [--sweep] [--repeat K]
 
 Every measurement runs in a fresh subprocess (``--worker``), so each reports its
 own peak memory (``ru_maxrss``) and none inherits another's caches. A worker
@@ -14,7 +14,9 @@ that start-up is reported on its own line and is not part of the rates.
 Rates are agent-steps per second (agents x physics steps / s) of wall-clock
 and of CPU time, and simulated seconds per wall second ("x real time"). On a
 machine shared with other jobs, read the ratios, which are measured in this
-one run, and the CPU-time rates.
+one run, and the CPU-time rates. ``--repeat K`` runs every measurement K
+times, the codes alternated, and reports the median run (with the range of
+its CPU rates): this machine's speed drifts by +-15 % between runs.
 
 The reference is the **time-stepped loop**: the same physics and decisions
 (Sec. 4.1-4.2: control law, sensing, anti-flocking targets and their
@@ -220,11 +222,34 @@ def measure(kind: str, overrides: dict, scenario: str | None = None, path: str |
     return r
 
 
+def measure_all(specs: list[tuple], repeat: int) -> list[dict]:
+    """:func:`measure` of each ``(kind, overrides, scenario, path)``, ``repeat`` times round-robin.
+
+    Each result is the run of median CPU rate (the lower middle for an even
+    count), with every run's CPU rate in ``rates_cpu``: on a machine whose speed
+    drifts, alternating the codes puts the drift on both sides of a ratio.
+    """
+    runs: list[list[dict]] = [[] for _ in specs]
+    for _ in range(repeat):
+        for k, spec in enumerate(specs):
+            runs[k].append(measure(*spec))
+    out = []
+    for rs in runs:
+        rs = sorted(rs, key=lambda r: r["rate_cpu"])
+        median = dict(rs[(len(rs) - 1) // 2])
+        median["rates_cpu"] = [r["rate_cpu"] for r in rs]
+        out.append(median)
+    return out
+
+
 def line(name: str, label: str, r: dict) -> None:
+    spread = ""
+    if len(r.get("rates_cpu", ())) > 1:
+        spread = f"  [cpu {min(r['rates_cpu']):,.0f}-{max(r['rates_cpu']):,.0f}]"
     print(
         f"  {name:<44} {label:<15} {r['rate_wall']:>9,.0f} /s wall {r['rate_cpu']:>9,.0f} /s cpu "
         f"{r['realtime']:>7.2f}x real  {r['peak_bytes'] / 2**30:5.2f} GiB  "
-        f"cov {100 * r['coverage']:5.1f} %  ({r['wall']:.1f} s)",
+        f"cov {100 * r['coverage']:5.1f} %  ({r['wall']:.1f} s){spread}",
         flush=True,
     )
 
@@ -246,6 +271,10 @@ def main() -> None:
     ap.add_argument(
         "--before-scaling-max", type=int, default=300, help="largest team timed with --before"
     )
+    ap.add_argument(
+        "--repeat", type=int, default=1,
+        help="runs of each measurement, the codes alternated; the median is reported",
+    )  # fmt: skip
     ap.add_argument("--t-paper", type=float, default=120.0)
     ap.add_argument("--t-large", type=float, default=60.0)
     ap.add_argument("--t-hundred", type=float, default=10.0)
@@ -279,19 +308,20 @@ def main() -> None:
     loop_ref = loop_before = None
     for name, scenario, over, with_loop in cases:
         over = {**no_stop, **over}
-        entry: dict = {}
+        runs = [("after", "des", None)] + ([("before", "des", before)] if before else [])
         if with_loop:
-            entry["loop"] = loop_ref = measure("loop", over, scenario)
-            line(name, "time-stepped", entry["loop"])
-            if before:
-                entry["loop_before"] = loop_before = measure("loop", over, scenario, before)
-                line(name, "stepped, before", entry["loop_before"])
-        entry["after"] = measure("des", over, scenario)
-        line(name, "discrete-event", entry["after"])
+            runs += [("loop", "loop", None)] + ([("loop_before", "loop", before)] if before else [])
+        got = measure_all([(kind, over, scenario, path) for _, kind, path in runs], args.repeat)
+        entry: dict = {key: r for (key, _, _), r in zip(runs, got, strict=True)}
+        labels = {"loop": "time-stepped", "loop_before": "stepped, before",
+                  "after": "discrete-event", "before": "before"}  # fmt: skip
+        for key in ("loop", "loop_before", "after", "before"):
+            if key in entry:
+                line(name, labels[key], entry[key])
+        if with_loop:
+            loop_ref, loop_before = entry["loop"], entry.get("loop_before")
         startup["after"] = entry["after"]["startup"]
         if before:
-            entry["before"] = measure("des", over, scenario, before)
-            line(name, "before", entry["before"])
             startup["before"] = entry["before"]["startup"]
         paper = name.startswith("paper")
         ref = entry.get("loop") or (loop_ref if paper else None)
@@ -315,10 +345,12 @@ def main() -> None:
     print(head + f"{'x real':>7} {'peak GiB':>9}" + ("   before us/agent-step" if before else ""))
     for n in SCALING:
         over = {**no_stop, "sim.t_max": args.t_scaling, **square(n)}
-        r = measure("des", over)
+        paths = [None] + ([before] if before and n <= args.before_scaling_max else [])
+        got = measure_all([("des", over, None, path) for path in paths], args.repeat)
+        r = got[0]
         row = {"n": n, "side": over["world.x_range"][1] * 2, **r}
-        if before and n <= args.before_scaling_max:
-            row["before"] = measure("des", over, path=before)
+        if len(got) > 1:
+            row["before"] = got[1]
         results["scaling"].append(row)
         extra = f"   {1e6 / row['before']['rate_cpu']:>10.1f}" if "before" in row else ""
         print(
