@@ -334,7 +334,7 @@ class Channel:
                 self._deliver_one(msg, link)
                 return
             if self._indexed and not self.log_out_of_range:
-                self._deliver_to(msg, link, self._in_reach(msg.sender), len(self.positions) - 1)
+                self._deliver_near(msg, link, self._in_reach(msg.sender))
                 return
         now = self.env.now
         p = self.positions
@@ -368,21 +368,17 @@ class Channel:
                 self.drop(msg, rx, self.faults.radio_state(rx, now), now)
             elif far[k]:
                 self.drop(msg, rx, OUT_OF_RANGE, now)
-            elif blocked is not None and blocked[k]:
-                self.drop(msg, rx, BLOCKED, now)
-            elif lost[k]:
-                self.drop(msg, rx, LOST, now)
             else:
-                self._hand(msg, rx, t, now)
+                self._reach(msg, rx, blocked is not None and blocked[k], lost[k], t, now)
 
-    def _deliver_to(self, msg: Message, link: LinkModel, cand: np.ndarray, count: int) -> None:
-        """:meth:`deliver` with no faults, given the receivers that may be in range.
+    def _deliver_near(self, msg: Message, link: LinkModel, cand: np.ndarray) -> None:
+        """:meth:`deliver` of a broadcast with no faults, given who may be in range.
 
-        ``cand``: those of the addressed receivers that may be in range, ascending,
-        of ``count`` addressed in all (the others are out of range). The same tests
-        and verdicts as :meth:`deliver`'s arrays, on the candidates only: the link
-        model's ``lost_among`` draws as its ``lost_many`` would for all ``count``,
-        so the loss streams are the same.
+        ``cand``: the agents that may be within range of the sender, ascending
+        (:meth:`_in_reach`); every other addressed receiver is out of range. The
+        same tests and verdicts as :meth:`deliver`'s arrays, on the candidates
+        only: the link model's ``lost_among`` draws as its ``lost_many`` would for
+        all n - 1 receivers, so the loss streams are the same.
         """
         now = self.env.now
         p = self.positions
@@ -390,31 +386,22 @@ class Channel:
         dx = p[cand, 0] - src[0]
         dy = p[cand, 1] - src[1]
         near = dx * dx + dy * dy < self._range2
-        # The ranks of the candidates among all addressed receivers (the sender left out).
-        rank = cand if msg.dest is not None else cand - (cand > msg.sender)
-        lost = link.lost_among(count, rank[near] if msg.dest is None else near.nonzero()[0])
+        count = len(p) - 1
+        # The ranks of the receivers in range among all addressed (the sender left out).
         rxs = cand[near]
+        lost = link.lost_among(count, rxs - (rxs > msg.sender))
         n_far = count - len(rxs)
         self.out_of_range += n_far
-        if n_far:
-            if msg.dest is None:
-                self.dropped += n_far  # counted, not logged
-            else:
-                self.drop(msg, int(cand[0]), OUT_OF_RANGE, now)
+        self.dropped += n_far  # counted, not logged
         if len(rxs) == 0:
             return
         blocked = self.blocked(msg.sender, rxs) if self.world is not None else None
         t = seconds(now)
         for k, rx in enumerate(rxs.tolist()):
-            if blocked is not None and blocked[k]:
-                self.drop(msg, rx, BLOCKED, now)
-            elif lost[k]:
-                self.drop(msg, rx, LOST, now)
-            else:
-                self._hand(msg, rx, t, now)
+            self._reach(msg, rx, blocked is not None and blocked[k], lost[k], t, now)
 
     def _deliver_one(self, msg: Message, link: LinkModel) -> None:
-        """:meth:`_deliver_to` for a message addressed to one receiver, in scalars."""
+        """:meth:`deliver` of a message to one receiver, with no faults, in scalars."""
         now = self.env.now
         p = self.positions
         rx = msg.dest
@@ -425,12 +412,18 @@ class Channel:
         if not near:
             self.out_of_range += 1
             self.drop(msg, rx, OUT_OF_RANGE, now)
-        elif self.world is not None and self.blocked(msg.sender, [rx])[0]:
+            return
+        blocked = self.world is not None and bool(self.blocked(msg.sender, [rx])[0])
+        self._reach(msg, rx, blocked, lost[0], seconds(now), now)
+
+    def _reach(self, msg: Message, rx: int, blocked: bool, lost: bool, t: float, now: int) -> None:
+        """A receiver in range with its radio on: blocked, lost, or it gets ``msg``."""
+        if blocked:
             self.drop(msg, rx, BLOCKED, now)
-        elif lost[0]:
+        elif lost:
             self.drop(msg, rx, LOST, now)
         else:
-            self._hand(msg, rx, seconds(now), now)
+            self._hand(msg, rx, t, now)
 
     def _hand(self, msg: Message, rx: int, t: float, now: int) -> None:
         """``rx`` gets ``msg`` (at ``t`` s, tick ``now``): its inbox, the log and the counts."""
@@ -454,8 +447,8 @@ class Channel:
 
         A superset of those in range: the pairs a k-d tree finds within the range
         widened by a relative 1e-9 (``scipy.spatial.cKDTree.query_pairs``), so
-        rounding in the tree never hides a receiver; :meth:`_deliver_to` applies
-        the exact test. Built once for each set of positions.
+        rounding in the tree never hides a receiver; :meth:`_deliver_near` applies
+        the exact test (:meth:`_deliver_near`). Built once for each set of positions.
         """
         if self._near is None:
             from scipy.spatial import cKDTree
