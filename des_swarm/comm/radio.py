@@ -448,7 +448,7 @@ class Channel:
         A superset of those in range: the pairs a k-d tree finds within the range
         widened by a relative 1e-9 (``scipy.spatial.cKDTree.query_pairs``), so
         rounding in the tree never hides a receiver; :meth:`_deliver_near` applies
-        the exact test (:meth:`_deliver_near`). Built once for each set of positions.
+        the exact test. Built once for each set of positions.
         """
         if self._near is None:
             from scipy.spatial import cKDTree
