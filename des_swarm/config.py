@@ -350,6 +350,13 @@ class CircumnavigationConfig(_Section):
         "leave an extremity (eq. 23) only when the agent's map shows no occupied cell on "
         "the straight line to the target (false: the paper)",
     )
+    enter_bays: bool = _f(
+        False,
+        "follow into a bay whose mouth (a jump of the closest point from a vertex) is between "
+        "2 d_o and 2 d_tan wide, at the lower distance max(d_o + bay_margin, w / 2 - "
+        "bay_margin) until back out over the mouth (false: such a bay is skipped)",
+    )
+    bay_margin: float = _f(0.3, "margin (m) of the following distance in a bay (enter_bays)", *_pos)
 
 
 CORNER_MIN_TURN_DEG = 20.0

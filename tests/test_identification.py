@@ -130,3 +130,57 @@ def test_a_concave_corner_keeps_following_with_the_same_sense():
     assert nav.mode == FOLLOW and nav.sense == sense and nav.obstacle == 0
     direction = (nav.p_tt - p) / np.linalg.norm(nav.p_tt - p)
     np.testing.assert_allclose(direction, (0.0, 1.0), atol=1e-9)  # along side 2, away from y = 0
+
+
+def _round_vertex(nav, a, b, radius=6.8, steps=40):
+    """Feed the navigator an agent going round vertex ``a`` from below, the closest point
+    held at ``a``, until it is equidistant from ``a`` and ``b`` (the jump to ``b``)."""
+    target = np.array([40.0, 40.0])
+    p = None
+    for k in range(steps + 1):
+        ang = -np.pi / 2 + (np.pi / 2 - 0.3) * k / steps  # from below a round to its right
+        p = a + radius * np.array([np.cos(ang), np.sin(ang)])
+        v = np.array([-np.sin(ang), np.cos(ang)])
+        nav.step(p, v, target, a.copy(), radius, 0)
+    mid = (a + b) / 2
+    p = mid + np.array([0.0, -np.sqrt(max(radius**2 - (np.linalg.norm(b - a) / 2) ** 2, 0.01))])
+    event = nav.step(p, np.array([1.0, 0.0]), target, b.copy(), float(np.linalg.norm(b - p)), 0)
+    return p, target, event
+
+
+def test_a_bay_mouth_between_2_d_o_and_2_d_tan_lowers_the_following_distance():
+    """docs/design.md, bays, step 4 (``circumnavigation.enter_bays``): a jump of the closest
+    point from a vertex held still to a point 2 d_o < w < 2 d_tan away is a bay's mouth;
+    the agent follows at max(d_o + margin, w / 2 - margin) until back out over it."""
+    a, b = np.array([0.0, 0.0]), np.array([13.0, 0.0])  # the bay lies above the line a-b
+    nav = Circumnavigator(Params(bay_floor=6.3, bay_margin=0.3))
+    p, target, event = _round_vertex(nav, a, b)
+    assert event == "bay" and nav.d_in == pytest.approx(max(6.3, 13.0 / 2 - 0.3))
+    # 6.5 m from both corners: not near at d_in, so eq. (22) rounds a at d_in, into the bay
+    assert nav.mode == ROUND and np.linalg.norm(nav.p_tt - a) == pytest.approx(nav.d_in)
+    inside = np.array([6.5, 3.0])
+    nav.step(inside, np.array([0.0, 1.0]), target, np.array([0.0, 3.0]), 6.5, 0)
+    assert nav.d_in is not None  # in the bay: still the lower distance
+    out = np.array([6.5, -2.0])
+    nav.step(out, np.array([0.0, -1.0]), target, np.array([0.0, 0.0]), 6.8, 0)
+    assert nav.d_in is None  # back over the mouth: d_tan again
+    # Off (the default), or a mouth narrower than 2 d_o, or wider than 2 d_tan: no change.
+    on = Params(bay_floor=6.3)
+    for prm, far in ((Params(), 13.0), (on, 11.0), (on, 15.0)):
+        nav = Circumnavigator(prm)
+        _, _, event = _round_vertex(nav, a, np.array([far, 0.0]))
+        assert nav.d_in is None and event != "bay"
+
+
+def test_a_concave_corner_is_not_a_bay_mouth():
+    """The closest point of a concave corner moves along a side before it jumps: no mouth,
+    even where the jump is as long as a bay's mouth (an acute corner)."""
+    nav = Circumnavigator(Params(bay_floor=6.3))
+    v = np.array([1.0, 0.0])
+    target = np.array([40.0, 0.0])
+    for x in np.linspace(-12.0, -6.6, 30):  # the foot moves with the agent along y = 0
+        nav.step(np.array([x, 6.9]), v, target, np.array([x, 0.0]), 6.9, 0)
+    p = np.array([-6.4, 6.9])
+    nav.step(p, v, target, np.array([6.0, 6.9]), 12.4, 0)  # a 12.4 m jump, over d_tan: not near
+    nav.step(p, v, target, np.array([5.5, 6.9]), 6.95, 0)  # a point of side 2 within d_tan
+    assert nav.d_in is None

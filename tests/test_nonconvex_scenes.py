@@ -434,3 +434,15 @@ def test_every_corner_chord_of_a_walk_has_a_true_concave_corner(
                 for x, y in sides
             )
             assert off < 1e-6, f"chord end {end} is off the corner's sides"
+
+
+def test_an_agent_follows_into_a_bay_between_2_d_o_and_2_d_tan_wide():
+    """U seed 22 (a 12.9 m bay; d_o = 6, d_tan = 7 m): with ``circumnavigation.enter_bays``
+    an agent rounding a mouth corner finds the mouth and follows into the bay at the lower
+    distance, and the run identifies every determinable cell (0.981 without)."""
+    cfg = scenes.config("U", 22).replace({"sim.t_max": 400.0, "circumnavigation.enter_bays": True})
+    r = ds.run(cfg, seed=0)
+    events = ds.events_frame(r)
+    assert (events.kind == "circumnavigation_bay").any()
+    assert r.summary["fill_false_cells"] == 0
+    assert r.summary["determinable_coverage"] == 1.0

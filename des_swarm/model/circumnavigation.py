@@ -68,6 +68,8 @@ class Params:
     stall_time: float = 5.0  # s slower than stall_speed while circumnavigating: reverse (0 = never)
     stall_speed: float = 0.5  # m/s
     lap_release: bool = False  # report "lap" after a full turn round one obstacle
+    bay_floor: float = 0.0  # d_o + bay_margin: enter bays narrower than 2 d_tan (0 = never)
+    bay_margin: float = 0.3  # m, below half a bay's mouth
 
 
 def _angle(ax: float, ay: float, bx: float, by: float) -> float:
@@ -127,6 +129,14 @@ class Circumnavigator:
         # Set by the agent before each step: its map shows an occupied cell on the straight
         # line to the target, so eq. (23) must not fire (``circumnavigation.leave_clear``).
         self.path_blocked = False
+        # Entering a bay (``circumnavigation.enter_bays``): the lower following distance, the
+        # mouth's corners and the side of its line the agent came from; the closest point,
+        # where it settled and the agent's position then (a vertex holds still).
+        self.d_in: float | None = None
+        self._mouth: tuple[float, float, float, float, float] | None = None
+        self._still: tuple[float, float, float, float] | None = None
+        self._last = (0.0, 0.0)
+        self._inside = False
 
     def step(
         self,
@@ -150,8 +160,8 @@ class Circumnavigator:
             now: Simulated time (s), for the stall detector.
 
         Returns:
-            ``"start"``, ``"round"``, ``"follow"``, ``"leave"``, ``"reverse"``, ``"lap"``
-            or ``None``.
+            ``"start"``, ``"round"``, ``"follow"``, ``"leave"``, ``"reverse"``, ``"lap"``,
+            ``"bay"`` (a bay's mouth found, ``enter_bays``) or ``None``.
         """
         prm = self.params
         px, py = float(p[0]), float(p[1])
@@ -162,7 +172,8 @@ class Circumnavigator:
             heading_alpha = 0.0
         else:
             heading_alpha = _angle(hx, hy, tx, ty)
-        near = point is not None and distance < prm.d_tan
+        bay = prm.bay_floor > 0 and self._bay(px, py, point, distance, obstacle)
+        near = point is not None and distance < (self.d_in or prm.d_tan)
         event = None
         if near:
             beta = _angle(hx, hy, float(point[0]) - px, float(point[1]) - py)
@@ -182,25 +193,79 @@ class Circumnavigator:
         elif self.mode == FOLLOW:
             self.mode = ROUND
             event = "round"
-            self.p_tt = round_target(p, self.p_e, prm.d_tan, prm.delta, self.sense)
+            self.p_tt = round_target(p, self.p_e, self.d_in or prm.d_tan, prm.delta, self.sense)
         elif self.mode == ROUND:
             if abs(heading_alpha) <= prm.omega and not self.path_blocked:  # eq. (23): leave
                 self.mode = TRACK
                 event = "leave"
                 self.p_tt = None
+                self.d_in = self._mouth = None
             elif math.hypot(self.p_tt[0] - px, self.p_tt[1] - py) < prm.reach:
-                self.p_tt = round_target(p, self.p_e, prm.d_tan, prm.delta, self.sense)
+                self.p_tt = round_target(p, self.p_e, self.d_in or prm.d_tan, prm.delta, self.sense)
+        if bay:
+            event = "bay"
         if self._stalled(speed, now):
             self.sense = -self.sense
             self._senses[self.obstacle] = self.sense
             event = "reverse"
             if self.mode == ROUND:  # eq. (22) with the new sense: p_tt is renewed only on reach
-                self.p_tt = round_target(p, self.p_e, prm.d_tan, prm.delta, self.sense)
+                self.p_tt = round_target(p, self.p_e, self.d_in or prm.d_tan, prm.delta, self.sense)
         if prm.lap_release and self._lapped(p, point if near else None):
             self.mode = TRACK
             self.p_tt = None
             event = "lap"
         return event
+
+    def _bay(
+        self, px: float, py: float, point: np.ndarray | None, distance: float, obstacle: int | None
+    ) -> bool:
+        """Step 4 of the bay method (``circumnavigation.enter_bays``, not in the paper).
+
+        While following, the closest point that held still at a vertex A while the
+        agent moved on (at least half a metre) and then jumps to a point B of the
+        same obstacle, 2 d_o < |AB| < 2 d_tan away, marks a bay's mouth too narrow
+        to enter at d_tan. The following distance becomes ``d_in = max(d_o +
+        margin, |AB| / 2 - margin)`` (eqs. 19-22 with d_in for d_tan) until the
+        agent is back on the side of the line AB it came from. Returns whether a
+        mouth was found at this step.
+        """
+        prm = self.params
+        if self._mouth is not None:
+            ax, ay, bx, by, side = self._mouth
+            now_side = (bx - ax) * (py - ay) - (by - ay) * (px - ax)
+            away = math.hypot(px - (ax + bx) / 2, py - (ay + by) / 2) > 2 * prm.d_tan
+            if (now_side * side > 0 and self._inside) or (away and not self._inside):
+                self.d_in = self._mouth = None  # back out over the mouth, or never went in
+            elif now_side * side < 0:
+                self._inside = True
+        if obstacle != self.obstacle and self._mouth is not None and point is not None:
+            self.d_in = self._mouth = None  # following another obstacle
+        if point is None or distance >= prm.d_tan or self.mode == TRACK:
+            self._still = None
+            return False
+        found = False
+        qx, qy = float(point[0]), float(point[1])
+        still = self._still
+        moved = still is not None and math.hypot(qx - still[0], qy - still[1]) > 0.05
+        if still is None or obstacle != self.obstacle or moved:
+            if (
+                still is not None
+                and obstacle == self.obstacle
+                and self._mouth is None
+                and math.hypot(px - still[2], py - still[3]) >= 0.5  # it held still: a vertex
+            ):
+                w = math.hypot(qx - still[0], qy - still[1])
+                if 2 * prm.bay_floor - 2 * prm.bay_margin < w < 2 * prm.d_tan:
+                    ax, ay = still[0], still[1]
+                    side = (qx - ax) * (self._last[1] - ay) - (qy - ay) * (self._last[0] - ax)
+                    if side != 0:
+                        self.d_in = max(prm.bay_floor, w / 2 - prm.bay_margin)
+                        self._mouth = (ax, ay, qx, qy, side)
+                        self._inside = False
+                        found = True
+            self._still = (qx, qy, px, py)
+        self._last = (px, py)
+        return found
 
     def _lapped(self, p: np.ndarray, point: np.ndarray | None) -> bool:
         """Whether the agent has gone a full lap round the current obstacle.
@@ -253,6 +318,7 @@ class Circumnavigator:
         self.mode = TRACK
         self.p_tt = None
         self._slow_since = None
+        self.d_in = self._mouth = self._still = None
 
     @property
     def active(self) -> bool:
