@@ -153,7 +153,7 @@ def test_a_bay_mouth_between_2_d_o_and_2_d_tan_lowers_the_following_distance():
     point from a vertex held still to a point 2 d_o < w < 2 d_tan away is a bay's mouth;
     the agent follows at max(d_o + margin, w / 2 - margin) until back out over it."""
     a, b = np.array([0.0, 0.0]), np.array([13.0, 0.0])  # the bay lies above the line a-b
-    nav = Circumnavigator(Params(bay_floor=6.3, bay_margin=0.3))
+    nav = Circumnavigator(Params(bay_d_o=6.0, bay_margin=0.3))
     p, target, event = _round_vertex(nav, a, b)
     assert event == "bay" and nav.d_in == pytest.approx(max(6.3, 13.0 / 2 - 0.3))
     # 6.5 m from both corners: not near at d_in, so eq. (22) rounds a at d_in, into the bay
@@ -165,7 +165,7 @@ def test_a_bay_mouth_between_2_d_o_and_2_d_tan_lowers_the_following_distance():
     nav.step(out, np.array([0.0, -1.0]), target, np.array([0.0, 0.0]), 6.8, 0)
     assert nav.d_in is None  # back over the mouth: d_tan again
     # Off (the default), or a mouth narrower than 2 d_o, or wider than 2 d_tan: no change.
-    on = Params(bay_floor=6.3)
+    on = Params(bay_d_o=6.0)
     for prm, far in ((Params(), 13.0), (on, 11.0), (on, 15.0)):
         nav = Circumnavigator(prm)
         _, _, event = _round_vertex(nav, a, np.array([far, 0.0]))
@@ -175,12 +175,13 @@ def test_a_bay_mouth_between_2_d_o_and_2_d_tan_lowers_the_following_distance():
 def test_a_concave_corner_is_not_a_bay_mouth():
     """The closest point of a concave corner moves along a side before it jumps: no mouth,
     even where the jump is as long as a bay's mouth (an acute corner)."""
-    nav = Circumnavigator(Params(bay_floor=6.3))
+    nav = Circumnavigator(Params(bay_d_o=6.0))
     v = np.array([1.0, 0.0])
     target = np.array([40.0, 0.0])
     for x in np.linspace(-12.0, -6.6, 30):  # the foot moves with the agent along y = 0
         nav.step(np.array([x, 6.9]), v, target, np.array([x, 0.0]), 6.9, 0)
     p = np.array([-6.4, 6.9])
-    nav.step(p, v, target, np.array([6.0, 6.9]), 12.4, 0)  # a 12.4 m jump, over d_tan: not near
-    nav.step(p, v, target, np.array([5.5, 6.9]), 6.95, 0)  # a point of side 2 within d_tan
+    # The closest point jumps 13.8 m to a side above the agent, within d_tan: a mouth's
+    # length, but the point before it was a moving foot, not a vertex.
+    nav.step(p, v, target, np.array([-6.4, 13.8]), 6.9, 0)
     assert nav.d_in is None

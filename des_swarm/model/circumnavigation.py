@@ -68,8 +68,8 @@ class Params:
     stall_time: float = 5.0  # s slower than stall_speed while circumnavigating: reverse (0 = never)
     stall_speed: float = 0.5  # m/s
     lap_release: bool = False  # report "lap" after a full turn round one obstacle
-    bay_floor: float = 0.0  # d_o + bay_margin: enter bays narrower than 2 d_tan (0 = never)
-    bay_margin: float = 0.3  # m, below half a bay's mouth
+    bay_d_o: float = 0.0  # d_o: enter bays between 2 d_o and 2 d_tan wide (0 = never)
+    bay_margin: float = 0.3  # m, above d_o and below half a bay's mouth
 
 
 def _angle(ax: float, ay: float, bx: float, by: float) -> float:
@@ -172,8 +172,8 @@ class Circumnavigator:
             heading_alpha = 0.0
         else:
             heading_alpha = _angle(hx, hy, tx, ty)
-        bay = prm.bay_floor > 0 and self._bay(px, py, point, distance, obstacle)
-        near = point is not None and distance < (self.d_in or prm.d_tan)
+        bay = prm.bay_d_o > 0 and self._bay(px, py, point, distance, obstacle)
+        near = point is not None and distance < self.following
         event = None
         if near:
             beta = _angle(hx, hy, float(point[0]) - px, float(point[1]) - py)
@@ -193,7 +193,7 @@ class Circumnavigator:
         elif self.mode == FOLLOW:
             self.mode = ROUND
             event = "round"
-            self.p_tt = round_target(p, self.p_e, self.d_in or prm.d_tan, prm.delta, self.sense)
+            self.p_tt = round_target(p, self.p_e, self.following, prm.delta, self.sense)
         elif self.mode == ROUND:
             if abs(heading_alpha) <= prm.omega and not self.path_blocked:  # eq. (23): leave
                 self.mode = TRACK
@@ -201,7 +201,7 @@ class Circumnavigator:
                 self.p_tt = None
                 self.d_in = self._mouth = None
             elif math.hypot(self.p_tt[0] - px, self.p_tt[1] - py) < prm.reach:
-                self.p_tt = round_target(p, self.p_e, self.d_in or prm.d_tan, prm.delta, self.sense)
+                self.p_tt = round_target(p, self.p_e, self.following, prm.delta, self.sense)
         if bay:
             event = "bay"
         if self._stalled(speed, now):
@@ -209,7 +209,7 @@ class Circumnavigator:
             self._senses[self.obstacle] = self.sense
             event = "reverse"
             if self.mode == ROUND:  # eq. (22) with the new sense: p_tt is renewed only on reach
-                self.p_tt = round_target(p, self.p_e, self.d_in or prm.d_tan, prm.delta, self.sense)
+                self.p_tt = round_target(p, self.p_e, self.following, prm.delta, self.sense)
         if prm.lap_release and self._lapped(p, point if near else None):
             self.mode = TRACK
             self.p_tt = None
@@ -255,11 +255,11 @@ class Circumnavigator:
                 and math.hypot(px - still[2], py - still[3]) >= 0.5  # it held still: a vertex
             ):
                 w = math.hypot(qx - still[0], qy - still[1])
-                if 2 * prm.bay_floor - 2 * prm.bay_margin < w < 2 * prm.d_tan:
+                if 2 * prm.bay_d_o < w < 2 * prm.d_tan:
                     ax, ay = still[0], still[1]
                     side = (qx - ax) * (self._last[1] - ay) - (qy - ay) * (self._last[0] - ax)
                     if side != 0:
-                        self.d_in = max(prm.bay_floor, w / 2 - prm.bay_margin)
+                        self.d_in = max(prm.bay_d_o + prm.bay_margin, w / 2 - prm.bay_margin)
                         self._mouth = (ax, ay, qx, qy, side)
                         self._inside = False
                         found = True
@@ -319,6 +319,11 @@ class Circumnavigator:
         self.p_tt = None
         self._slow_since = None
         self.d_in = self._mouth = self._still = None
+
+    @property
+    def following(self) -> float:
+        """The following distance of eqs. 19-22: d_tan, or d_in inside a bay (``enter_bays``)."""
+        return self.d_in if self.d_in is not None else self.params.d_tan
 
     @property
     def active(self) -> bool:

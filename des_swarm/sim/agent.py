@@ -198,7 +198,7 @@ class Agent:
                     cn.stall_time,
                     cn.stall_speed,
                     cn.lap_release,
-                    cfg.control.d_o + cn.bay_margin if cn.enter_bays else 0.0,
+                    cfg.control.d_o if cn.enter_bays else 0.0,
                     cn.bay_margin,
                 )
             )
