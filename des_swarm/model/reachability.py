@@ -16,8 +16,9 @@ free cell are "undeterminable inside"; an unsensable region of obstacle
 cells only (the deep inside of a convex obstacle) is not, since the sensed
 boundary round it closes it.
 
-This needs the ground truth, so it is for metrics only, never for an agent.
-Computed on the cell grid with ``scipy.ndimage`` distance transforms; a
+These need the ground truth, so they are for metrics only, never for an
+agent; :func:`unsensable_on_map` asks the same question of an agent's own
+map (``targeting.sensable_only``). Computed on the cell grid with ``scipy.ndimage`` distance transforms; a
 reachable point is approximated by the reachable cell centres, so the answer
 is exact to within about half a cell.
 """
@@ -186,3 +187,39 @@ def _exact(world: World, starts: np.ndarray | None) -> tuple[np.ndarray, np.ndar
         rows, cols = g.cell_of(np.asarray(starts, dtype=float))
         cells = np.column_stack([rows, cols])
     return clearance, cells
+
+
+def regions_on_map(occupied: np.ndarray, cell: float, d_o: float) -> np.ndarray:
+    """The reachable regions of an agent's own map, labelled (0: not reachable).
+
+    :func:`reachable_cells` of the map read optimistically: every cell not
+    occupied is taken for free, so only what the agent has sensed or been
+    told blocks it.
+
+    Args:
+        occupied: The map's occupied cells (bool, grid shape).
+        cell: Side of a cell (m).
+        d_o: The clearance a reachable cell keeps from the occupied cells (m).
+
+    Returns:
+        Int labels, grid shape: one per 4-connected reachable region.
+    """
+    truth = np.where(occupied, -1, 1).astype(np.int8)
+    labels, _ = ndimage.label(reachable_cells(truth, cell, d_o), structure=FOUR)
+    return labels
+
+
+def unsensable_on_map(labels: np.ndarray, keep: np.ndarray, cell: float, r_s: float) -> np.ndarray:
+    """Cells farther than ``r_s`` from every cell of the regions ``keep``.
+
+    Args:
+        labels: :func:`regions_on_map`.
+        keep: The labels of the regions the agent can be in (non-empty, none 0).
+        cell: Side of a cell (m).
+        r_s: Sensing range (m).
+
+    Returns:
+        Bool mask, grid shape: the cells the agent cannot sense from those regions.
+    """
+    reach = np.isin(labels, keep)
+    return ndimage.distance_transform_edt(~reach, sampling=cell) > r_s + 1e-9

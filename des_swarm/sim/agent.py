@@ -76,6 +76,7 @@ from ..model.enclosure import (
 )
 from ..model.infomap import IDENTIFIED, OCCUPIED, UNIDENTIFIED, InformationMap, PeerView
 from ..model.kernels import segment_occupied
+from ..model.reachability import regions_on_map, unsensable_on_map
 from ..model.recognition import (
     BoundaryStore,
     Circle,
@@ -270,6 +271,8 @@ class Agent:
         self._lapped = False  # the navigator reported a full lap since the last decision
         self._done = False
         self._done_at: tuple[int, int] | None = None  # _target_state() when done
+        self._regions: tuple = (None, None)  # (occupied count, labels) of _unsensable
+        self._unsensable_cached: tuple = (None, None)  # (key, mask) of _unsensable
         procs = [self.sensing, self.controller, self.beacons, self.map_exchange, self.receive]
         if self._pooled and rc.share_boundary:
             procs.append(self.boundary_exchange)
@@ -813,27 +816,68 @@ class Agent:
 
         Settled cells (:meth:`enclosure_fill`, ``recognition.enclosure_settle``)
         are closed off by narrow mouths: no sensing from where an agent can go
-        identifies them, so eq. (14) gives them no benefit. The map itself keeps
-        them unidentified.
+        identifies them, so eq. (14) gives them no benefit. With
+        ``targeting.sensable_only`` neither have the cells that :meth:`_unsensable`
+        rules out. The map itself keeps them unidentified.
         """
-        if not self._settled:
+        unsensable = self._unsensable()
+        if not self._settled and unsensable is None:
             return self.map.m
         m = self.map.m.copy()
         flat = m.reshape(-1)
         for idx in self._settled.values():
             flat[idx] = np.where(flat[idx] == UNIDENTIFIED, np.int8(IDENTIFIED), flat[idx])
+        if unsensable is not None:
+            m[unsensable & (m == UNIDENTIFIED)] = IDENTIFIED
         return m
+
+    def _unsensable(self) -> np.ndarray | None:
+        """Cells the agent's map shows it cannot sense from where it can go, or None.
+
+        ``targeting.sensable_only``: the cells farther than r_s from the
+        reachable region the agent is in (:func:`regions_on_map` of its occupied
+        cells at clearance d_o - ``sensable_margin``: eq. 10 holds an agent about
+        d_o off). Its own cell may lie a little inside that clearance, so the
+        regions of the reachable cells within it count. None when no such cell
+        is there (nothing is ruled out). Recomputed when the occupied cells or
+        those regions change.
+        """
+        tc = self.cfg.targeting
+        if not tc.sensable_only:
+            return None
+        grid = self.world.grid
+        d = max(self.cfg.control.d_o - tc.sensable_margin, 0.0)
+        occupied = self.map.m == OCCUPIED
+        count = int(np.count_nonzero(occupied))
+        if self._regions[0] != count:
+            self._regions = (count, regions_on_map(occupied, grid.cell, d))
+        labels = self._regions[1]
+        keep = np.unique(labels[grid.square(self.p, d + grid.cell)])
+        key = (count, tuple(keep[keep > 0]))
+        if self._unsensable_cached[0] != key:
+            mask = None
+            if len(key[1]):
+                mask = unsensable_on_map(labels, keep[keep > 0], grid.cell, self.cfg.sensing.r_s)
+            self._unsensable_cached = (key, mask)
+        return self._unsensable_cached[1]
 
     def _target_state(self) -> tuple[int, int]:
         """What the choice of a target depends on beyond neighbours: map changes, settled cells."""
         return self.map.changes, sum(len(v) for v in self._settled.values())
 
     def _target_value(self) -> int:
-        """The target cell's value for the known criterion, a settled cell counting as known."""
+        """The target cell's value for the known criterion, a settled or unsensable cell known."""
         value = self.map.value_at(self.target)
-        if value == UNIDENTIFIED and self._settled_at(self.target):
+        if value == UNIDENTIFIED and (self._settled_at(self.target) or self._unsensable_at()):
             return IDENTIFIED
         return value
+
+    def _unsensable_at(self) -> bool:
+        """Whether :meth:`_unsensable` rules the target's cell out."""
+        mask = self._unsensable()
+        if mask is None:
+            return False
+        return bool(mask[self.world.grid.cell_index(float(self.target[0]), float(self.target[1]))])
 
     def _view_for(self, q: np.ndarray) -> np.ndarray | None:
         """Where to sense the target cell holding ``q`` from: behind a mouth, or in a pocket.
