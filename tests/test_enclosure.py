@@ -36,10 +36,12 @@ from des_swarm.model.enclosure import (
 from des_swarm.model.infomap import IDENTIFIED, OCCUPIED, UNIDENTIFIED
 from des_swarm.model.reachability import (
     reachable_cells,
+    regions_on_map,
     undeterminable_inside,
     unreachable_free,
     unreachable_free_in,
     unsensable_in,
+    unsensable_on_map,
 )
 from des_swarm.model.world import World
 
@@ -264,6 +266,71 @@ def test_a_room_behind_a_narrow_door_is_unreachable_from_outside():
     assert from_outside[room].all()
     assert not from_inside[room].any() and from_inside[np.abs(xx) > 30].all()
     assert not unreachable_free_in(w, 6.0, 10.0)[room].any()  # no starts: every region counts
+
+
+def _unsensable_brute(occupied: np.ndarray, cell: float, d: float, r_s: float, start):
+    """The oracle of :func:`unsensable_on_map`: pairwise distances and a breadth-first search."""
+    ny, nx = occupied.shape
+    centres = np.stack(np.meshgrid((np.arange(nx) + 0.5) * cell, (np.arange(ny) + 0.5) * cell),
+                       axis=-1).reshape(-1, 2)  # fmt: skip
+    occ = centres[occupied.reshape(-1)]
+    clear = np.full(len(centres), np.inf)
+    if len(occ):
+        clear = np.hypot(*(centres[:, None, :] - occ[None, :, :]).transpose(2, 0, 1)).min(1)
+    ok = (~occupied.reshape(-1)) & (clear - 0.5 * cell >= d)
+    seen = np.zeros(len(centres), dtype=bool)
+    todo = [start[0] * nx + start[1]] if ok[start[0] * nx + start[1]] else []
+    for k in todo:
+        seen[k] = True
+    while todo:
+        k = todo.pop()
+        r, c = divmod(k, nx)
+        for rr, cc in ((r + 1, c), (r - 1, c), (r, c + 1), (r, c - 1)):
+            j = rr * nx + cc
+            if 0 <= rr < ny and 0 <= cc < nx and ok[j] and not seen[j]:
+                seen[j] = True
+                todo.append(j)
+    reach = centres[seen]
+    dist = np.hypot(*(centres[:, None, :] - reach[None, :, :]).transpose(2, 0, 1)).min(1)
+    return (dist > r_s + 1e-9).reshape(ny, nx)
+
+
+@settings(max_examples=25, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), n=st.integers(3, 14), door=st.floats(0.0, 16.0))
+def test_an_agents_map_rules_out_what_its_occupied_cells_close_off(seed, n, door):
+    """A traced boundary with a door: the regions and the unsensable cells, against brute force."""
+    rng = np.random.default_rng(seed)
+    cell, d, r_s, size = 1.0, 5.0, 10.0, 48
+    xx, yy = np.meshgrid((np.arange(size) + 0.5) * cell, (np.arange(size) + 0.5) * cell)
+    inside = np.zeros((size, size), dtype=bool)
+    a = np.sort(rng.uniform(0, 2 * math.pi, n))
+    r = rng.uniform(8.0, 18.0, n)
+    from matplotlib.path import Path as MplPath
+
+    poly = MplPath(np.column_stack([24 + r * np.cos(a), 24 + r * np.sin(a)]))
+    inside = poly.contains_points(np.column_stack([xx.ravel(), yy.ravel()])).reshape(size, size)
+    occupied = inner_boundary(inside) & ~((np.abs(xx - 24) < door / 2) & (yy > 24))
+    start = (1, 1)
+    labels = regions_on_map(occupied, cell, d)
+    assert labels[start] > 0
+    got = unsensable_on_map(labels, np.array([labels[start]]), cell, r_s)
+    np.testing.assert_array_equal(got, _unsensable_brute(occupied, cell, d, r_s, start))
+    if not occupied.any():
+        assert not got.any()
+
+
+def test_a_door_wider_than_twice_the_clearance_opens_the_room_to_targets():
+    """The room of the test above: its inside is ruled out behind a 8 m door, not a 14 m one."""
+    cell = 1.0
+    xx, yy = np.meshgrid(np.arange(-49.5, 50), np.arange(-49.5, 50))
+    ring = (np.maximum(np.abs(xx), np.abs(yy)) > 15) & (np.maximum(np.abs(xx), np.abs(yy)) < 17)
+    centre = np.hypot(xx, yy) < 3
+    for door, ruled_out in ((8.0, True), (14.0, False)):
+        occupied = ring & ~((np.abs(xx) < door / 2) & (yy > 0))
+        labels = regions_on_map(occupied, cell, 5.0)
+        got = unsensable_on_map(labels, np.array([labels[0, 0]]), cell, 10.0)
+        assert (got[centre] == ruled_out).all()
+        assert not got[np.maximum(np.abs(xx), np.abs(yy)) > 16].any()  # outside: all sensable
 
 
 def test_the_walls_round_a_deep_narrow_notch_are_undeterminable_and_nothing_else():

@@ -17,7 +17,7 @@ import des_swarm as ds
 from des_swarm.clock import ticks
 from des_swarm.comm.messages import BOUNDARY, Message, decode_boundary, encode_boundary
 from des_swarm.config import from_dict
-from des_swarm.model.infomap import OCCUPIED
+from des_swarm.model.infomap import IDENTIFIED, OCCUPIED, UNIDENTIFIED
 
 sys.path.insert(0, str(Path(__file__).parents[1] / "experiments"))
 sys.path.insert(0, str(Path(__file__).parent))
@@ -87,6 +87,28 @@ def test_a_target_not_approached_is_set_aside_as_unreachable():
     off, env2, _, _ = lone_agent(**{"recalc.stuck_window": 0, "recalc.progress_timeout": 0})
     env2.run(until=ticks(20.0))
     assert all(r.reason not in ("unreachable", "stuck") for r in off.targets)
+
+
+def test_with_sensable_only_an_agent_leaves_the_inside_its_map_closes_off():
+    """A traced ring round unknown deep insides, one unknown patch far off: which is the target."""
+    chosen = {}
+    for on in (False, True):
+        agent, env, _, _ = lone_agent(**{"targeting.sensable_only": on})
+        env.run(until=ticks(0.05))
+        g = agent.world.grid
+        xx, yy = np.meshgrid(g.xc, g.yc)
+        box = np.maximum(np.abs(xx), np.abs(yy))
+        agent.map.m[:] = IDENTIFIED
+        agent.map.m[(box > 15) & (box < 17)] = OCCUPIED
+        agent.map.m[box < 9] = UNIDENTIFIED  # deeper than r_s from every reachable cell
+        agent.map.m[(xx > 40) & (yy > 40)] = UNIDENTIFIED
+        agent._choose("start", {})
+        chosen[on] = agent.target.copy()
+    assert max(abs(chosen[False])) < 9  # the paper's eq. 16: the nearest unknown, inside
+    assert (chosen[True] > 40).all()  # the far patch the agent can sense
+    agent.map.m[(xx > 40) & (yy > 40)] = IDENTIFIED
+    agent._choose("start", {})
+    assert max(abs(agent.target)) < 9  # only closed-off cells left: they come last, not never
 
 
 @pytest.mark.parametrize("family", ["convex", "crowded", "near_walls", "large_random"])

@@ -818,7 +818,9 @@ class Agent:
         are closed off by narrow mouths: no sensing from where an agent can go
         identifies them, so eq. (14) gives them no benefit. With
         ``targeting.sensable_only`` neither have the cells that :meth:`_unsensable`
-        rules out. The map itself keeps them unidentified.
+        rules out, as long as other unidentified cells are left: they come last,
+        not never (the laps that trace a boundary for the fills go round them).
+        The map itself keeps them unidentified.
         """
         unsensable = self._unsensable()
         if not self._settled and unsensable is None:
@@ -828,7 +830,9 @@ class Agent:
         for idx in self._settled.values():
             flat[idx] = np.where(flat[idx] == UNIDENTIFIED, np.int8(IDENTIFIED), flat[idx])
         if unsensable is not None:
-            m[unsensable & (m == UNIDENTIFIED)] = IDENTIFIED
+            open_ = m == UNIDENTIFIED
+            if (open_ & ~unsensable).any():
+                m[open_ & unsensable] = IDENTIFIED
         return m
 
     def _unsensable(self) -> np.ndarray | None:
@@ -866,18 +870,19 @@ class Agent:
         return self.map.changes, sum(len(v) for v in self._settled.values())
 
     def _target_value(self) -> int:
-        """The target cell's value for the known criterion, a settled or unsensable cell known."""
-        value = self.map.value_at(self.target)
-        if value == UNIDENTIFIED and (self._settled_at(self.target) or self._unsensable_at()):
-            return IDENTIFIED
-        return value
+        """The target cell's value for the known criterion, a settled cell counting as known.
 
-    def _unsensable_at(self) -> bool:
-        """Whether :meth:`_unsensable` rules the target's cell out."""
-        mask = self._unsensable()
-        if mask is None:
-            return False
-        return bool(mask[self.world.grid.cell_index(float(self.target[0]), float(self.target[1]))])
+        So does a cell :meth:`_unsensable` rules out while the target map offers others.
+        """
+        value = self.map.value_at(self.target)
+        if value == UNIDENTIFIED and self._settled_at(self.target):
+            return IDENTIFIED
+        if value == UNIDENTIFIED and self.cfg.targeting.sensable_only:
+            mask = self._unsensable()
+            r, c = self.world.grid.cell_index(float(self.target[0]), float(self.target[1]))
+            if mask is not None and mask[r, c] and self._target_map()[r, c] != UNIDENTIFIED:
+                return IDENTIFIED
+        return value
 
     def _view_for(self, q: np.ndarray) -> np.ndarray | None:
         """Where to sense the target cell holding ``q`` from: behind a mouth, or in a pocket.
