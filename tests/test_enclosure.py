@@ -313,7 +313,7 @@ def test_an_agents_map_rules_out_what_its_occupied_cells_close_off(seed, n, door
     start = (1, 1)
     labels = regions_on_map(occupied, cell, d)
     assert labels[start] > 0
-    got = unsensable_on_map(labels, np.array([labels[start]]), cell, r_s)
+    got = unsensable_on_map(labels == labels[start], cell, r_s)
     np.testing.assert_array_equal(got, _unsensable_brute(occupied, cell, d, r_s, start))
     if not occupied.any():
         assert not got.any()
@@ -328,7 +328,7 @@ def test_a_door_wider_than_twice_the_clearance_opens_the_room_to_targets():
     for door, ruled_out in ((8.0, True), (14.0, False)):
         occupied = ring & ~((np.abs(xx) < door / 2) & (yy > 0))
         labels = regions_on_map(occupied, cell, 5.0)
-        got = unsensable_on_map(labels, np.array([labels[0, 0]]), cell, 10.0)
+        got = unsensable_on_map(labels == labels[0, 0], cell, 10.0)
         assert (got[centre] == ruled_out).all()
         assert not got[np.maximum(np.abs(xx), np.abs(yy)) > 16].any()  # outside: all sensable
 

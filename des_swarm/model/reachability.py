@@ -62,7 +62,9 @@ def reachable_cells(
         Bool mask, grid shape.
     """
     free = truth == 1
-    if clearance is None:
+    if clearance is None and free.all():  # the transform of an array with no zero is not inf
+        clearance = np.full(free.shape, np.inf)
+    elif clearance is None:
         clearance = np.where(
             free, ndimage.distance_transform_edt(free, sampling=cell) - 0.5 * cell, -1.0
         )
@@ -210,17 +212,15 @@ def regions_on_map(occupied: np.ndarray, cell: float, d_o: float) -> np.ndarray:
     return labels
 
 
-def unsensable_on_map(labels: np.ndarray, keep: np.ndarray, cell: float, r_s: float) -> np.ndarray:
-    """Cells farther than ``r_s`` from every cell of the regions ``keep``.
+def unsensable_on_map(reach: np.ndarray, cell: float, r_s: float) -> np.ndarray:
+    """Cells farther than ``r_s`` from every cell of ``reach``.
 
     Args:
-        labels: :func:`regions_on_map`.
-        keep: The labels of the regions the agent can be in (non-empty, none 0).
+        reach: The regions of :func:`regions_on_map` the agent can be in (bool, grid shape).
         cell: Side of a cell (m).
         r_s: Sensing range (m).
 
     Returns:
         Bool mask, grid shape: the cells the agent cannot sense from those regions.
     """
-    reach = np.isin(labels, keep)
     return ndimage.distance_transform_edt(~reach, sampling=cell) > r_s + 1e-9

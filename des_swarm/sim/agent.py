@@ -271,8 +271,8 @@ class Agent:
         self._lapped = False  # the navigator reported a full lap since the last decision
         self._done = False
         self._done_at: tuple[int, int] | None = None  # _target_state() when done
-        self._regions: tuple = (None, None)  # (occupied count, labels) of _unsensable
-        self._unsensable_cached: tuple = (None, None)  # (key, mask) of _unsensable
+        self._regions: tuple = (None, None)  # (occupied count, labels) of _closed_off
+        self._closed_cached: tuple = (None, None)  # (key, value) of _closed_off
         procs = [self.sensing, self.controller, self.beacons, self.map_exchange, self.receive]
         if self._pooled and rc.share_boundary:
             procs.append(self.boundary_exchange)
@@ -817,34 +817,36 @@ class Agent:
         Settled cells (:meth:`enclosure_fill`, ``recognition.enclosure_settle``)
         are closed off by narrow mouths: no sensing from where an agent can go
         identifies them, so eq. (14) gives them no benefit. With
-        ``targeting.sensable_only`` neither have the cells that :meth:`_unsensable`
-        rules out, as long as other unidentified cells are left: they come last,
-        not never (the laps that trace a boundary for the fills go round them).
-        The map itself keeps them unidentified.
+        ``targeting.sensable_only`` neither have the cells that :meth:`_closed_off`
+        rules out, as long as unidentified cells are left in the region the agent
+        can reach: they come after the open area, not never (the laps that trace
+        a boundary for the fills go round them). The map itself keeps them
+        unidentified.
         """
-        unsensable = self._unsensable()
-        if not self._settled and unsensable is None:
+        closed = self._closed_off()
+        if not self._settled and closed is None:
             return self.map.m
         m = self.map.m.copy()
         flat = m.reshape(-1)
         for idx in self._settled.values():
             flat[idx] = np.where(flat[idx] == UNIDENTIFIED, np.int8(IDENTIFIED), flat[idx])
-        if unsensable is not None:
+        if closed is not None:
+            reach, unsensable = closed
             open_ = m == UNIDENTIFIED
-            if (open_ & ~unsensable).any():
+            if (open_ & reach).any():
                 m[open_ & unsensable] = IDENTIFIED
         return m
 
-    def _unsensable(self) -> np.ndarray | None:
-        """Cells the agent's map shows it cannot sense from where it can go, or None.
+    def _closed_off(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """The region the agent's map shows it can reach, and the cells it cannot sense from it.
 
-        ``targeting.sensable_only``: the cells farther than r_s from the
-        reachable region the agent is in (:func:`regions_on_map` of its occupied
-        cells at clearance d_o - ``sensable_margin``: eq. 10 holds an agent about
-        d_o off). Its own cell may lie a little inside that clearance, so the
-        regions of the reachable cells within it count. None when no such cell
-        is there (nothing is ruled out). Recomputed when the occupied cells or
-        those regions change.
+        ``targeting.sensable_only``: the reachable regions of :func:`regions_on_map`
+        (its occupied cells at clearance d_o - ``sensable_margin``: eq. 10 holds an
+        agent about d_o off) that the agent is in, and the cells farther than r_s
+        from them. Its own cell may lie a little inside that clearance, so the
+        regions of the reachable cells within it count. None when no such cell is
+        there (nothing is ruled out), or without the switch. Recomputed when the
+        occupied cells or those regions change.
         """
         tc = self.cfg.targeting
         if not tc.sensable_only:
@@ -857,13 +859,15 @@ class Agent:
             self._regions = (count, regions_on_map(occupied, grid.cell, d))
         labels = self._regions[1]
         keep = np.unique(labels[grid.square(self.p, d + grid.cell)])
-        key = (count, tuple(keep[keep > 0]))
-        if self._unsensable_cached[0] != key:
-            mask = None
-            if len(key[1]):
-                mask = unsensable_on_map(labels, keep[keep > 0], grid.cell, self.cfg.sensing.r_s)
-            self._unsensable_cached = (key, mask)
-        return self._unsensable_cached[1]
+        keep = keep[keep > 0]
+        key = (count, tuple(keep))
+        if self._closed_cached[0] != key:
+            closed = None
+            if len(keep):
+                reach = np.isin(labels, keep)
+                closed = (reach, unsensable_on_map(reach, grid.cell, self.cfg.sensing.r_s))
+            self._closed_cached = (key, closed)
+        return self._closed_cached[1]
 
     def _target_state(self) -> tuple[int, int]:
         """What the choice of a target depends on beyond neighbours: map changes, settled cells."""
@@ -872,15 +876,15 @@ class Agent:
     def _target_value(self) -> int:
         """The target cell's value for the known criterion, a settled cell counting as known.
 
-        So does a cell :meth:`_unsensable` rules out while the target map offers others.
+        So does a cell that :meth:`_target_map` sets after others (``targeting.sensable_only``).
         """
         value = self.map.value_at(self.target)
         if value == UNIDENTIFIED and self._settled_at(self.target):
             return IDENTIFIED
-        if value == UNIDENTIFIED and self.cfg.targeting.sensable_only:
-            mask = self._unsensable()
+        closed = self._closed_off()
+        if value == UNIDENTIFIED and closed is not None:
             r, c = self.world.grid.cell_index(float(self.target[0]), float(self.target[1]))
-            if mask is not None and mask[r, c] and self._target_map()[r, c] != UNIDENTIFIED:
+            if closed[1][r, c] and self._target_map()[r, c] != UNIDENTIFIED:
                 return IDENTIFIED
         return value
 
