@@ -272,15 +272,16 @@ class TargetingConfig(_Section):
     kappa1: float = _f(0.04, "kappa_1 of eq. 15", *_nonneg)
     kappa2: float = _f(0.01, "kappa_2 of eq. 15", *_nonneg)
     rho_gamma: float = _f(0.2, "rho_gamma of eq. 14", *_unit)
-    sensable_only: bool = _f(
+    open_first: bool = _f(
         False,
-        "X~ (eq. 16) keeps only cells within r_s of a cell that the agent's own map, its "
-        "unknown cells taken for free, shows reachable at clearance d_o - sensable_margin "
-        "from its occupied cells: the insides behind a traced boundary or a mouth too "
-        "narrow to enter are no target (not in the paper; docs/design.md)",
+        "cells farther than r_s from the region the agent's own map shows it can reach "
+        "(its unknown cells taken for free, at clearance d_o - reach_margin from its "
+        "occupied cells) come after that region's unidentified cells: the open area "
+        "first, then insides closed off by a traced boundary or a mouth too narrow to "
+        "enter (not in the paper; docs/design.md)",
     )
-    sensable_margin: float = _f(
-        1.0, "sensable_only: how much closer than d_o (m) a reachable cell may lie", *_nonneg
+    reach_margin: float = _f(
+        1.0, "open_first: how much closer than d_o (m) a reachable cell may lie", *_nonneg
     )
 
 

@@ -89,11 +89,11 @@ def test_a_target_not_approached_is_set_aside_as_unreachable():
     assert all(r.reason not in ("unreachable", "stuck") for r in off.targets)
 
 
-def test_with_sensable_only_an_agent_leaves_the_inside_its_map_closes_off():
+def test_with_open_first_an_agent_explores_the_open_area_before_closed_off_insides():
     """A traced ring round unknown deep insides, one unknown patch far off: which is the target."""
     chosen = {}
     for on in (False, True):
-        agent, env, _, _ = lone_agent(**{"targeting.sensable_only": on})
+        agent, env, _, _ = lone_agent(**{"targeting.open_first": on})
         env.run(until=ticks(0.05))
         g = agent.world.grid
         xx, yy = np.meshgrid(g.xc, g.yc)

@@ -18,7 +18,7 @@ boundary round it closes it.
 
 These need the ground truth, so they are for metrics only, never for an
 agent; :func:`unsensable_on_map` asks the same question of an agent's own
-map (``targeting.sensable_only``). Computed on the cell grid with
+map (``targeting.open_first``). Computed on the cell grid with
 ``scipy.ndimage`` distance transforms; a reachable point is approximated by
 the reachable cell centres, so the answer is exact to within about half a
 cell.

@@ -817,7 +817,7 @@ class Agent:
         Settled cells (:meth:`enclosure_fill`, ``recognition.enclosure_settle``)
         are closed off by narrow mouths: no sensing from where an agent can go
         identifies them, so eq. (14) gives them no benefit. With
-        ``targeting.sensable_only`` neither have the cells that :meth:`_closed_off`
+        ``targeting.open_first`` neither have the cells that :meth:`_closed_off`
         rules out, as long as unidentified cells are left in the region the agent
         can reach: they come after the open area, not never (the laps that trace
         a boundary for the fills go round them). The map itself keeps them
@@ -840,8 +840,8 @@ class Agent:
     def _closed_off(self) -> tuple[np.ndarray, np.ndarray] | None:
         """The region the agent's map shows it can reach, and the cells it cannot sense from it.
 
-        ``targeting.sensable_only``: the reachable regions of :func:`regions_on_map`
-        (its occupied cells at clearance d_o - ``sensable_margin``: eq. 10 holds an
+        ``targeting.open_first``: the reachable regions of :func:`regions_on_map`
+        (its occupied cells at clearance d_o - ``reach_margin``: eq. 10 holds an
         agent about d_o off) that the agent is in, and the cells farther than r_s
         from them. Its own cell may lie a little inside that clearance, so the
         regions of the reachable cells within it count. None when no such cell is
@@ -849,10 +849,10 @@ class Agent:
         occupied cells or those regions change.
         """
         tc = self.cfg.targeting
-        if not tc.sensable_only:
+        if not tc.open_first:
             return None
         grid = self.world.grid
-        d = max(self.cfg.control.d_o - tc.sensable_margin, 0.0)
+        d = max(self.cfg.control.d_o - tc.reach_margin, 0.0)
         occupied = self.map.m == OCCUPIED
         count = int(np.count_nonzero(occupied))
         if self._regions[0] != count:
@@ -876,7 +876,7 @@ class Agent:
     def _target_value(self) -> int:
         """The target cell's value for the known criterion, a settled cell counting as known.
 
-        So does a cell that :meth:`_target_map` sets after others (``targeting.sensable_only``).
+        So does a cell that :meth:`_target_map` sets after others (``targeting.open_first``).
         """
         value = self.map.value_at(self.target)
         if value == UNIDENTIFIED and self._settled_at(self.target):
