@@ -42,7 +42,6 @@ if TYPE_CHECKING:
         tracks_frame,
     )
     from .sim.simulation import Result, Simulation, run
-    from .viz.figure_pool import FigurePool
 
 # Imported on first use, so that a command pays only for what it uses (pandas, the
 # simulation engine and its compiled kernels are not needed to list keys or check a file).
@@ -130,26 +129,16 @@ def sweep(
     )
 
 
-def write_run(
-    result: Result,
-    out: str | Path,
-    figures: bool = True,
-    replace: bool = True,
-    pool: FigurePool | None = None,
-) -> Path:
+def write_run(result: Result, out: str | Path, figures: bool = True, replace: bool = True) -> Path:
     """Write a run's directory: its records, maps, summary and (by default) its figures.
 
     The directory is written whole or not at all; ``replace=False`` refuses to
     replace an earlier run, and a folder that is not a run is always refused.
-    With a :class:`~des_swarm.viz.figure_pool.FigurePool` the figures are drawn
-    in its worker processes while the records are written.
     """
     from .results import output as _output
 
     if not figures:
         return _output.write_run(result, out, replace=replace)
-    if pool is not None:
-        return _output.write_run(result, out, figures=pool, replace=replace)
     from .viz.plotting import plot_run
 
     return _output.write_run(result, out, figures=plot_run, replace=replace)

@@ -14,7 +14,6 @@ it instead), and the exit status is 1.
 from __future__ import annotations
 
 import argparse
-import contextlib
 import datetime
 import os
 import sys
@@ -203,7 +202,6 @@ def cmd_run(args: argparse.Namespace) -> int:
     from . import write_run
     from .results.output import check_run_dir
     from .sim.simulation import Simulation
-    from .viz import figure_pool
 
     overrides = parse_overrides(args.overrides)
     if args.snapshots:
@@ -218,15 +216,9 @@ def cmd_run(args: argparse.Namespace) -> int:
     cfg = load(scenario, overrides)
     replace = args.force or args.out == DEFAULT_OUT
     _checked(check_run_dir, args.out, replace)  # before the simulation, not after it
-    with contextlib.ExitStack() as stack:
-        pool = None
-        if not args.no_figures and figure_pool.available():
-            # Its workers import matplotlib on the other core while the simulation runs.
-            pool = stack.enter_context(figure_pool.FigurePool())
-        sim = Simulation(cfg, seed=args.seed, progress=not args.quiet)
-        result = sim.run()
-        figures = not args.no_figures
-        out = _checked(write_run, result, Path(args.out), figures, replace=replace, pool=pool)
+    sim = Simulation(cfg, seed=args.seed, progress=not args.quiet)
+    result = sim.run()
+    out = _checked(write_run, result, Path(args.out), figures=not args.no_figures, replace=replace)
     width = max(len(k) for k, _ in SUMMARY_ROWS)
     for key, pattern in SUMMARY_ROWS:
         print(f"  {key:<{width}}  {_fmt(result.summary[key], pattern)}")

@@ -16,7 +16,6 @@ import des_swarm as ds
 from des_swarm.results import replay as replay_mod
 from des_swarm.sim.replay import MODES, ReplayRecorder
 from des_swarm.viz.animate import animate, frame_times
-from des_swarm.viz.figure_pool import FigurePool
 from des_swarm.viz.plotting import FIGURES, load_run, plot_run
 
 T_MAX = 15.0
@@ -206,33 +205,3 @@ def test_mp4_pipes_one_raw_frame_per_frame(run_dir, tmp_path, monkeypatch):
     info = animate(run_dir, tmp_path / "x.mp4", speed=15.0, dpi=50, progress=False)
     assert info.frames == len(frame_times(T_MAX, 15, 15.0))
     assert (tmp_path / "x.mp4").stat().st_size == info.frames * 320 * 360 * 4
-
-
-def _short_run():
-    return ds.run(ds.load(overrides={"sim.t_max": T_MAX, "metrics.snapshots": [5.0, 10.0]}))
-
-
-def test_a_figure_pool_draws_what_plot_run_draws(tmp_path):
-    """Drawn in worker processes while the records are written: the same files, pixel for pixel."""
-    result = _short_run()
-    ds.write_run(result, tmp_path / "serial")
-    with FigurePool() as pool:
-        ds.write_run(result, tmp_path / "pooled", pool=pool)
-    names = sorted(p.name for p in (tmp_path / "serial").iterdir())
-    assert names == sorted(p.name for p in (tmp_path / "pooled").iterdir())
-    assert set(FIGURES) <= set(names)
-    for name in FIGURES:
-        a, b = (Image.open(tmp_path / d / name).convert("RGB") for d in ("serial", "pooled"))
-        assert ImageChops.difference(a, b).getbbox() is None, name
-
-
-def test_a_figure_that_fails_in_a_worker_leaves_no_run(tmp_path, monkeypatch):
-    def broken(run, file):
-        raise RuntimeError("cannot draw")
-
-    # Patched before the pool forks its workers, so they draw with it.
-    monkeypatch.setattr("des_swarm.viz.plotting.plot_coverage", broken)
-    result = _short_run()
-    with FigurePool() as pool, pytest.raises(RuntimeError, match="cannot draw"):
-        ds.write_run(result, tmp_path / "run", pool=pool)
-    assert list(tmp_path.iterdir()) == []  # neither the run nor its temporary folder

@@ -20,7 +20,6 @@ import os
 import shutil
 import tempfile
 from collections.abc import Callable
-from concurrent.futures import Future
 from pathlib import Path
 from typing import Any
 
@@ -252,10 +251,7 @@ def write_run(
         figures: Draws the run's figures (given a :class:`~des_swarm.results.reader.RunData`
             of the run) into the directory, e.g.
             :func:`des_swarm.viz.plotting.plot_run`; the figures live in a higher
-            layer, so they are passed in (``des_swarm.write_run`` passes them). It
-            may return futures (:class:`~des_swarm.viz.figure_pool.FigurePool`):
-            the records are written meanwhile, and the directory is put in place
-            once every future is done.
+            layer, so they are passed in (``des_swarm.write_run`` passes them).
         replace: Whether an earlier run in ``out`` may be replaced.
 
     Raises:
@@ -282,7 +278,6 @@ def _write_files(result: Result, out: Path, figures: Callable[[Any, Path], Any] 
     from .reader import RunData  # reader builds on this module
 
     data = RunData.from_result(result)  # the frames the CSVs and the figures share
-    drawn = figures(data, out) if figures is not None else []  # futures, if drawn elsewhere
     atomic_write(out / "timeseries.csv", _csv(data.timeseries))
     atomic_write(out / "messages.csv", _csv(data.messages))
     atomic_write(out / "targets.csv", _csv(targets_frame(result)))
@@ -293,9 +288,8 @@ def _write_files(result: Result, out: Path, figures: Callable[[Any, Path], Any] 
         atomic_write(
             out / "replay.npz", lambda f: np.savez_compressed(f, **result.replay), binary=True
         )
-    for figure in drawn:
-        if isinstance(figure, Future):
-            figure.result()  # a figure that failed raises here, and nothing is put in place
+    if figures is not None:
+        figures(data, out)
     summary = _jsonable(result.summary) | {"provenance": made_by}
     atomic_write(out / "summary.json", lambda f: json.dump(summary, f, indent=2))
 

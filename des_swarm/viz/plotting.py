@@ -597,28 +597,18 @@ def plot_run(run: RunData | Result | str | Path, out: str | Path | None = None) 
     Raises:
         ValueError: No output directory: ``run`` is not a directory and ``out`` is not given.
     """
+    from ..results.output import atomic_write
+
     data = load_run(run) if isinstance(run, str | Path) else as_run(run)
     target = Path(out) if out is not None else data.path
     if target is None:
         raise ValueError("plot_run needs out= for a run that was not loaded from a directory")
-    drawn = (draw(name, data, target) for name in FIGURES)
-    return [path for path in drawn if path is not None]
-
-
-def draw(name: str, data: RunData, target: Path) -> Path | None:
-    """Write the figure ``name`` of :data:`FIGURES` into ``target``; None if the run has none.
-
-    ``snapshots.png`` exists only for a run that kept snapshots.
-    """
-    from ..results.output import atomic_write
-
-    fn = {
-        "map.png": plot_map,
-        "snapshots.png": plot_snapshots,
-        "coverage.png": plot_coverage,
-        "comm_timeline.png": plot_comm_timeline,
-    }[name]
-    if name == "snapshots.png" and not snapshot_times(data.maps):
-        return None
-    atomic_write(target / name, lambda f: fn(data, f), binary=True)
-    return target / name
+    jobs = [("map.png", plot_map), ("coverage.png", plot_coverage)]
+    if snapshot_times(data.maps):
+        jobs.insert(1, ("snapshots.png", plot_snapshots))
+    jobs.append(("comm_timeline.png", plot_comm_timeline))
+    written = []
+    for name, fn in jobs:
+        atomic_write(target / name, lambda f, fn=fn: fn(data, f), binary=True)
+        written.append(target / name)
+    return written
