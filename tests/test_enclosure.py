@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from matplotlib.path import Path as MplPath
 from scipy import ndimage
 
 import des_swarm as ds
@@ -40,8 +41,8 @@ from des_swarm.model.reachability import (
     undeterminable_inside,
     unreachable_free,
     unreachable_free_in,
+    unsensable_from,
     unsensable_in,
-    unsensable_on_map,
 )
 from des_swarm.model.world import World
 
@@ -269,7 +270,7 @@ def test_a_room_behind_a_narrow_door_is_unreachable_from_outside():
 
 
 def _unsensable_brute(occupied: np.ndarray, cell: float, d: float, r_s: float, start):
-    """The oracle of :func:`unsensable_on_map`: pairwise distances and a breadth-first search."""
+    """The oracle of :func:`unsensable_from`: pairwise distances and a breadth-first search."""
     ny, nx = occupied.shape
     centres = np.stack(np.meshgrid((np.arange(nx) + 0.5) * cell, (np.arange(ny) + 0.5) * cell),
                        axis=-1).reshape(-1, 2)  # fmt: skip
@@ -302,18 +303,15 @@ def test_an_agents_map_rules_out_what_its_occupied_cells_close_off(seed, n, door
     rng = np.random.default_rng(seed)
     cell, d, r_s, size = 1.0, 5.0, 10.0, 48
     xx, yy = np.meshgrid((np.arange(size) + 0.5) * cell, (np.arange(size) + 0.5) * cell)
-    inside = np.zeros((size, size), dtype=bool)
     a = np.sort(rng.uniform(0, 2 * math.pi, n))
     r = rng.uniform(8.0, 18.0, n)
-    from matplotlib.path import Path as MplPath
-
     poly = MplPath(np.column_stack([24 + r * np.cos(a), 24 + r * np.sin(a)]))
     inside = poly.contains_points(np.column_stack([xx.ravel(), yy.ravel()])).reshape(size, size)
     occupied = inner_boundary(inside) & ~((np.abs(xx - 24) < door / 2) & (yy > 24))
     start = (1, 1)
     labels = regions_on_map(occupied, cell, d)
     assert labels[start] > 0
-    got = unsensable_on_map(labels == labels[start], cell, r_s)
+    got = unsensable_from(labels == labels[start], cell, r_s)
     np.testing.assert_array_equal(got, _unsensable_brute(occupied, cell, d, r_s, start))
     if not occupied.any():
         assert not got.any()
@@ -328,7 +326,7 @@ def test_a_door_wider_than_twice_the_clearance_opens_the_room_to_targets():
     for door, ruled_out in ((8.0, True), (14.0, False)):
         occupied = ring & ~((np.abs(xx) < door / 2) & (yy > 0))
         labels = regions_on_map(occupied, cell, 5.0)
-        got = unsensable_on_map(labels == labels[0, 0], cell, 10.0)
+        got = unsensable_from(labels == labels[0, 0], cell, 10.0)
         assert (got[centre] == ruled_out).all()
         assert not got[np.maximum(np.abs(xx), np.abs(yy)) > 16].any()  # outside: all sensable
 

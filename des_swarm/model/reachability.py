@@ -17,8 +17,8 @@ cells only (the deep inside of a convex obstacle) is not, since the sensed
 boundary round it closes it.
 
 These need the ground truth, so they are for metrics only, never for an
-agent; :func:`unsensable_on_map` asks the same question of an agent's own
-map (``targeting.open_first``). Computed on the cell grid with
+agent; :func:`regions_on_map` and :func:`unsensable_from` ask the same question of
+an agent's own map (``targeting.open_first``). Computed on the cell grid with
 ``scipy.ndimage`` distance transforms; a reachable point is approximated by
 the reachable cell centres, so the answer is exact to within about half a
 cell.
@@ -103,9 +103,7 @@ def unsensable_cells(
         Bool mask, grid shape: cells that no agent can sense.
     """
     reach = reachable_cells(truth, cell, d_o, clearance, starts, wall_clearance)
-    if not reach.any():
-        return np.ones(truth.shape, dtype=bool)
-    return ndimage.distance_transform_edt(~reach, sampling=cell) > r_s + 1e-9
+    return unsensable_from(reach, cell, r_s)
 
 
 def unreachable_free(
@@ -212,15 +210,18 @@ def regions_on_map(occupied: np.ndarray, cell: float, d_o: float) -> np.ndarray:
     return labels
 
 
-def unsensable_on_map(reach: np.ndarray, cell: float, r_s: float) -> np.ndarray:
-    """Cells farther than ``r_s`` from every cell of ``reach``.
+def unsensable_from(reach: np.ndarray, cell: float, r_s: float) -> np.ndarray:
+    """Cells farther than ``r_s`` from every cell of ``reach`` (all of them if it is empty).
 
     Args:
-        reach: The regions of :func:`regions_on_map` the agent can be in (bool, grid shape).
+        reach: Where an agent can be: :func:`reachable_cells`, or the regions of
+            :func:`regions_on_map` it is in (bool, grid shape).
         cell: Side of a cell (m).
         r_s: Sensing range (m).
 
     Returns:
-        Bool mask, grid shape: the cells the agent cannot sense from those regions.
+        Bool mask, grid shape: the cells no agent senses from ``reach``.
     """
+    if not reach.any():  # the transform of an array with no zero is not inf
+        return np.ones(reach.shape, dtype=bool)
     return ndimage.distance_transform_edt(~reach, sampling=cell) > r_s + 1e-9

@@ -76,7 +76,7 @@ from ..model.enclosure import (
 )
 from ..model.infomap import IDENTIFIED, OCCUPIED, UNIDENTIFIED, InformationMap, PeerView
 from ..model.kernels import segment_occupied
-from ..model.reachability import regions_on_map, unsensable_on_map
+from ..model.reachability import regions_on_map, unsensable_from
 from ..model.recognition import (
     BoundaryStore,
     Circle,
@@ -865,7 +865,7 @@ class Agent:
             closed = None
             if len(keep):
                 reach = np.isin(labels, keep)
-                closed = (reach, unsensable_on_map(reach, grid.cell, self.cfg.sensing.r_s))
+                closed = (reach, unsensable_from(reach, grid.cell, self.cfg.sensing.r_s))
             self._closed_cached = (key, closed)
         return self._closed_cached[1]
 
@@ -879,10 +879,12 @@ class Agent:
         So does a cell that :meth:`_target_map` sets after others (``targeting.open_first``).
         """
         value = self.map.value_at(self.target)
-        if value == UNIDENTIFIED and self._settled_at(self.target):
+        if value != UNIDENTIFIED:
+            return value
+        if self._settled_at(self.target):
             return IDENTIFIED
         closed = self._closed_off()
-        if value == UNIDENTIFIED and closed is not None:
+        if closed is not None:
             r, c = self.world.grid.cell_index(float(self.target[0]), float(self.target[1]))
             if closed[1][r, c] and self._target_map()[r, c] != UNIDENTIFIED:
                 return IDENTIFIED
