@@ -30,7 +30,7 @@ from scipy import ndimage
 from scipy.spatial import cKDTree
 
 from .infomap import OCCUPIED, UNIDENTIFIED
-from .recognition import jump_shows_concave
+from .recognition import Outbox, jump_shows_concave
 from .world import Grid
 
 FOUR = ndimage.generate_binary_structure(2, 1)
@@ -388,8 +388,8 @@ class ChordStore:
 
     The concave-corner chords (c the corner, :func:`corner_chord`) and the
     narrow mouths (c the :func:`mouth_view`). A chord is stored once (keyed by
-    its ends on a ``spacing`` lattice);
-    ``fresh`` holds those added since :meth:`take_fresh`, to be sent on, as
+    its ends on a ``spacing`` lattice); ``outbox`` holds those to be sent on,
+    read by :meth:`take_fresh` or :meth:`take_since`, as
     :class:`des_swarm.model.recognition.BoundaryStore` does for points.
     """
 
@@ -399,7 +399,8 @@ class ChordStore:
         self.spacing = spacing
         self._keys: dict[int, set[tuple[int, int, int, int]]] = {}
         self._chords: dict[int, list[np.ndarray]] = {}
-        self.fresh: dict[int, list[np.ndarray]] = {}
+        self.outbox = Outbox()
+        self._fresh: dict[int, int] = {}  # the broadcast's cursor
         self.version: dict[int, int] = {}
 
     def add(self, k: int, chords: np.ndarray, relay: bool = True) -> int:
@@ -413,7 +414,7 @@ class ChordStore:
             keys.add(key)
             self._chords.setdefault(k, []).append(tri.copy())
             if relay:
-                self.fresh.setdefault(k, []).append(tri.copy())
+                self.outbox.put(k, tri.copy())
             added += 1
         if added:
             self.version[k] = self.version.get(k, 0) + 1
@@ -423,8 +424,13 @@ class ChordStore:
         """All chords of obstacle ``k``, shape (n, 3, 2)."""
         return np.array(self._chords.get(k, []), dtype=float).reshape(-1, 3, 2)
 
+    def take_since(self, cursor: dict[int, int]) -> dict[int, np.ndarray]:
+        """The outbox's chords past ``cursor``, by obstacle; the cursor moves to the end."""
+        return {
+            k: np.array(v, dtype=float).reshape(-1, 3, 2)
+            for k, v in self.outbox.since(cursor).items()
+        }
+
     def take_fresh(self) -> dict[int, np.ndarray]:
-        """The chords added since the last call, by obstacle; then forget them as fresh."""
-        out = {k: np.array(v, dtype=float).reshape(-1, 3, 2) for k, v in self.fresh.items() if v}
-        self.fresh = {}
-        return out
+        """The chords put in the outbox since the last call, by obstacle (the broadcast)."""
+        return self.take_since(self._fresh)

@@ -661,13 +661,45 @@ def _inside_sides(x: np.ndarray, y: np.ndarray, verts: np.ndarray, margin: float
 # --------------------------------------------------------------------------- pooled boundary
 
 
+class Outbox:
+    """What a store sends on, by obstacle, in the order it was learnt (append-only).
+
+    Each receiver reads it from its own cursor (how many of each obstacle's
+    items it was handed), so one outbox serves a broadcast (one cursor) and a
+    delta to every peer (one cursor a peer), as map merges are sent.
+    """
+
+    def __init__(self) -> None:
+        self.items: dict[int, list] = {}
+
+    def put(self, k: int, item) -> None:
+        """Append ``item`` of obstacle ``k``."""
+        self.items.setdefault(k, []).append(item)
+
+    def size(self, k: int) -> int:
+        """How many items of obstacle ``k`` there are."""
+        return len(self.items.get(k, ()))
+
+    def since(self, cursor: dict[int, int]) -> dict[int, list]:
+        """The items past ``cursor``, by obstacle; then move the cursor to the end."""
+        out = {}
+        for k, v in self.items.items():
+            n = cursor.get(k, 0)
+            if n < len(v):
+                out[k] = v[n:]
+                cursor[k] = len(v)
+        return out
+
+
 class BoundaryStore:
     """Sensed boundary points of every obstacle, own and received, on a lattice.
 
     A point is kept only if its lattice cell (side ``spacing``) holds none yet,
     so a point heard twice, or sensed again on the next lap, is stored once and
     the store of one obstacle grows with its perimeter, not with time.
-    ``fresh`` holds the points added since :meth:`take_fresh`, to be sent on.
+    ``outbox`` holds the points to be sent on (own ones, and received ones when
+    relayed), read by :meth:`take_fresh` (a broadcast) or :meth:`take_since`
+    (a peer's cursor).
     """
 
     def __init__(self, spacing: float):
@@ -676,14 +708,15 @@ class BoundaryStore:
         self.spacing = spacing
         self._keys: dict[int, set[tuple[int, int]]] = {}
         self._points: dict[int, list[tuple[float, float]]] = {}
-        self.fresh: dict[int, list[tuple[float, float]]] = {}
+        self.outbox = Outbox()
+        self._fresh: dict[int, int] = {}  # the broadcast's cursor
         self.version: dict[int, int] = {}  # grows whenever points of that obstacle are added
         self._arrays: dict[int, tuple[int, np.ndarray]] = {}  # points(k), by version
 
     def add(self, k: int, points: np.ndarray, relay: bool = True) -> int:
         """Store the points of obstacle ``k`` not yet on the lattice; returns how many.
 
-        With ``relay`` false the new points are stored but not marked fresh (not sent on).
+        With ``relay`` false the new points are stored but not put in the outbox (not sent on).
         """
         keys = self._keys.setdefault(k, set())
         pts = self._points.setdefault(k, [])
@@ -695,7 +728,7 @@ class BoundaryStore:
             keys.add(key)
             pts.append((float(x), float(y)))
             if relay:
-                self.fresh.setdefault(k, []).append((float(x), float(y)))
+                self.outbox.put(k, (float(x), float(y)))
             added += 1
         if added:
             self.version[k] = self.version.get(k, 0) + 1
@@ -712,11 +745,13 @@ class BoundaryStore:
         self._arrays[k] = (version, pts)
         return pts
 
+    def take_since(self, cursor: dict[int, int]) -> dict[int, np.ndarray]:
+        """The outbox's points past ``cursor``, by obstacle; the cursor moves to the end."""
+        return {k: np.array(v, dtype=float) for k, v in self.outbox.since(cursor).items()}
+
     def take_fresh(self) -> dict[int, np.ndarray]:
-        """The points added since the last call, by obstacle; then forget them as fresh."""
-        out = {k: np.array(v, dtype=float) for k, v in self.fresh.items() if v}
-        self.fresh = {}
-        return out
+        """The points put in the outbox since the last call, by obstacle (the broadcast)."""
+        return self.take_since(self._fresh)
 
     @property
     def obstacles(self) -> list[int]:

@@ -256,6 +256,13 @@ class Agent:
         self._concave: set[int] = set()  # obstacles shown not convex: no hull fill
         self._contact: dict[int, tuple[np.ndarray, np.ndarray]] = {}  # last (p, q) per obstacle
         self._concave_news: set[int] = set()  # shown not convex here, not yet broadcast
+        # What has gone out of the boundary, chord and mouth outboxes: the broadcast's
+        # cursors, and with recognition.boundary_policy = 'delta' each peer's, with the
+        # obstacles each peer was told are not convex.
+        self._broadcast: tuple[dict, dict, dict] = ({}, {}, {})
+        self._delta_boundary = rc.boundary_policy == "delta"
+        self._cursors: dict[int, tuple[dict, dict, dict]] = {}
+        self._told_concave: dict[int, set[int]] = {}
         # Boundary version at which each test last looked at an obstacle's pooled points.
         self._convex_checked: dict[int, int] = {}
         self._sides_checked: dict[int, int] = {}
@@ -1075,31 +1082,80 @@ class Agent:
             yield until_next(self.env, period, SEND)
 
     def boundary_exchange(self):
-        """SimPy process: broadcast the boundary points new to this agent (not in the paper).
+        """SimPy process: send the boundary points, chords and mouths on (not in the paper).
 
-        Each point goes out once from each agent that learns it (a point heard
-        again is not new), so the pooled contour spreads over several hops
-        with ``comm.relay`` and no message is repeated.
+        ``recognition.boundary_policy = 'broadcast'``: each item goes out once
+        from each agent that learns it (an item heard again is not new), so
+        the pooled contour spreads over several hops with ``comm.relay`` and
+        no message is repeated; a teammate out of range then never gets it.
+        ``'delta'``: as :meth:`map_exchange`, each neighbour heard within
+        ``recalc.neighbour_timeout`` gets the items past its cursor in the
+        stores' outboxes, so one who comes back into range catches up.
         """
         period = ticks(self.cfg.recognition.boundary_period)
+        delta = self._delta_boundary
+        timeout = ticks(self.cfg.recalc.neighbour_timeout)
         yield until_next(self.env, period, SEND)
         while True:
-            fresh = self.boundary.take_fresh()
-            for k in self._concave_news - set(fresh):  # news with no point to carry it
-                fresh[k] = np.zeros((0, 2))
-            self._concave_news.clear()
-            for k, pts in sorted(fresh.items()):
-                flag = k in self._concave
-                for payload in encode_boundary(k, pts, self.radio.max_payload, flag):
-                    self.radio.send(BOUNDARY, payload)
-            chords_fresh = self.chords.take_fresh()
-            mouths_fresh = self.mouths.take_fresh()
-            for offset, fresh_tris in ((CHORD_ID, chords_fresh), (MOUTH_ID, mouths_fresh)):
-                for k, tris in sorted(fresh_tris.items()) if self._share_chords else ():
-                    for tri in tris:  # one a message: never split between payloads
-                        for payload in encode_boundary(k + offset, tri, self.radio.max_payload):
-                            self.radio.send(BOUNDARY, payload)
+            if delta:
+                now = self.env.now
+                for j in sorted(self._heard):
+                    if now - self._heard[j] <= timeout:
+                        told = self._told_concave.setdefault(j, set())
+                        news = self._concave - told
+                        told |= news
+                        self._send_boundary(self._peer_cursors(j), news, j)
+            else:
+                self._send_boundary(self._broadcast, self._concave_news, None)
             yield until_next(self.env, period, SEND)
+
+    def _peer_cursors(self, j: int) -> tuple[dict, dict, dict]:
+        """Peer j's cursors into the boundary, chord and mouth outboxes ('delta')."""
+        cursors = self._cursors.get(j)
+        if cursors is None:
+            cursors = self._cursors[j] = ({}, {}, {})
+        return cursors
+
+    def _send_boundary(
+        self, cursors: tuple[dict, dict, dict], news: set[int], dest: int | None
+    ) -> None:
+        """Send the items past ``cursors`` (points, chords, mouths; moved on) to dest (None: all).
+
+        Points go in as few payloads as fit (:func:`encode_boundary`), with the
+        not-convex bit of their obstacle; an obstacle of ``news`` (newly shown
+        not convex; emptied) with no point to carry the bit gets an empty
+        payload. A chord or a mouth is one message of three points, never split.
+        """
+        points, chords, mouths = cursors
+        fresh = self.boundary.take_since(points)
+        for k in news - set(fresh):  # news with no point to carry it
+            fresh[k] = np.zeros((0, 2))
+        news.clear()
+        for k, pts in sorted(fresh.items()):
+            flag = k in self._concave
+            for payload in encode_boundary(k, pts, self.radio.max_payload, flag):
+                self.radio.send(BOUNDARY, payload, dest=dest)
+        if not self._share_chords:
+            return
+        for offset, store, cursor in (
+            (CHORD_ID, self.chords, chords),
+            (MOUTH_ID, self.mouths, mouths),
+        ):
+            for k, tris in sorted(store.take_since(cursor).items()):
+                for tri in tris:
+                    for payload in encode_boundary(k + offset, tri, self.radio.max_payload):
+                        self.radio.send(BOUNDARY, payload, dest=dest)
+
+    def _learn(self, store, k: int, items: np.ndarray, cursor: dict[int, int] | None) -> None:
+        """Add received items of obstacle k to ``store``; the sender is known to have them.
+
+        With ``cursor`` (the sender's, 'delta'): when the sender had every item
+        before these, the items these add are not sent back to it.
+        """
+        before = store.outbox.size(k)
+        store.add(k, items, relay=self.cfg.comm.relay)
+        if cursor is not None and cursor.get(k, 0) == before:
+            cursor[k] = store.outbox.size(k)
 
     def send_map(self, j: int, now: int, refresh: int | None) -> None:
         """Encode and queue the map message for peer ``j`` (delta or full, ``comm.map_policy``).
@@ -1173,14 +1229,17 @@ class Agent:
                 self._event("shape_received", k, f"from agent {msg.sender}")
         elif msg.kind == BOUNDARY:
             k, pts, not_convex = decode_boundary(msg.payload)
+            cursors = self._peer_cursors(msg.sender) if self._delta_boundary else None
             if k >= CHORD_ID and self._share_chords:  # a chord or a mouth: three points
-                store, offset = (
-                    (self.mouths, MOUTH_ID) if k >= MOUTH_ID else (self.chords, CHORD_ID)
+                store, offset, part = (
+                    (self.mouths, MOUTH_ID, 2) if k >= MOUTH_ID else (self.chords, CHORD_ID, 1)
                 )
                 if len(pts) == 3:
-                    store.add(k - offset, pts, relay=self.cfg.comm.relay)
+                    self._learn(store, k - offset, pts, None if cursors is None else cursors[part])
                 return
-            self.boundary.add(k, pts, relay=self.cfg.comm.relay)
+            self._learn(self.boundary, k, pts, None if cursors is None else cursors[0])
+            if not_convex:
+                self._told_concave.setdefault(msg.sender, set()).add(k)
             if not_convex and k not in self._concave:
                 self._concave.add(k)
                 if self.cfg.comm.relay:  # passed on like the points
