@@ -348,3 +348,58 @@ def test_the_cluster_exception_needs_the_whole_unsampled_stretch_faced():
     bounds = np.array([[-50.0, -4.0], [50.0, 50.0]])
     assert faced_along(v[2], v[4], None, 12.0, bounds)
     assert not faced_along(v[2], v[4], None, 8.0, bounds)  # the tip at y = 7.2 is 11.2 m away
+
+
+def test_a_store_hands_each_cursor_what_it_has_not_yet_had():
+    store = BoundaryStore(0.25)
+    store.add(3, np.array([[0.0, 0.0], [1.0, 1.0]]))
+    a, b = {}, {}
+    assert len(store.take_since(a)[3]) == 2
+    store.add(3, np.array([[2.0, 2.0]]))
+    store.add(4, np.array([[5.0, 5.0]]), relay=False)  # kept, never sent on
+    assert {k: len(v) for k, v in store.take_since(a).items()} == {3: 1}
+    assert {k: len(v) for k, v in store.take_since(b).items()} == {3: 3}
+    assert store.take_since(a) == {} and store.take_since(b) == {}
+    assert len(store.take_fresh()[3]) == 3  # the broadcast has a cursor of its own
+
+
+def _lattice_keys(points: np.ndarray, spacing: float) -> set[tuple[int, int]]:
+    return {(math.floor(x / spacing), math.floor(y / spacing)) for x, y in points}
+
+
+@pytest.mark.parametrize("policy", ["delta", "broadcast"])
+def test_with_delta_boundary_exchange_a_teammate_gets_what_was_sensed_while_cut_off(policy):
+    """A blackout over the first 20 s: every boundary message of that time is lost.
+
+    With ``recognition.boundary_policy = 'delta'`` each agent sends a neighbour
+    it hears again what that neighbour lacks, so by 24 s every agent holds
+    every point any teammate held at 21 s; with 'broadcast' (each point once)
+    the points sensed in the blackout never reach the others.
+    """
+    import des_swarm as ds
+
+    cfg = ds.load(
+        None,
+        {
+            "sim.t_max": 24.0,
+            "sim.stop_at_full": False,
+            "radio.range": float("inf"),
+            "faults.blackouts": [[0.0, 20.0]],
+            "recognition.boundary_policy": policy,
+        },
+    )
+    sim = ds.Simulation(cfg, seed=2)
+    sim.run_until(21.0)
+    spacing = cfg.recognition.boundary_spacing
+    held = [
+        {k: _lattice_keys(a.boundary.points(k), spacing) for k in a.boundary.obstacles}
+        for a in sim.agents
+    ]
+    assert sum(len(v) for h in held for v in h.values()) > 100  # the agents met obstacles
+    sim.run_until(24.0)
+    missing = 0
+    for a in sim.agents:
+        for h in held:
+            for k, keys in h.items():
+                missing += len(keys - _lattice_keys(a.boundary.points(k), spacing))
+    assert (missing == 0) == (policy == "delta")
