@@ -26,11 +26,17 @@ row per scenario and obstacle: kind, how many seeds recognised it, median time o
 first recognition, recall of its inside (share marked occupied), and per scenario the
 runs that reached 100 % coverage, their median time, and the precision of every fill
 against the ground truth.
+
+Completion carries its Wilson 95 % interval. The per-run rows (``--csv``,
+written atomically) record the settings of each run (``overrides``);
+``analysis/identification_tables.py`` pools them into rates by family, or pairs
+two files run on the same scenes with two settings.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
@@ -41,6 +47,8 @@ import pandas as pd
 import des_swarm as ds
 from des_swarm.config import from_dict, parse_overrides
 from des_swarm.model.polygons import is_convex, signed_area
+from des_swarm.results.output import atomic_write
+from des_swarm.study.stats import wilson
 
 HERE = Path(__file__).parent
 sys.path.insert(0, str(HERE))
@@ -135,7 +143,15 @@ def family_run(job: tuple[str, int, dict, int, dict]) -> dict:
         "min_agent_distance": s["min_agent_distance"],
         "min_obstacle_distance": s["min_obstacle_distance"],
         "wall_time": s["wall_time"],
+        # What the run was: the settings on top of the scene (sim.t_max among them).
+        "overrides": json.dumps(overrides, sort_keys=True),
     }
+
+
+def _ci95(done: pd.Series) -> str:
+    """The Wilson 95 % interval of a share of runs, in per cent."""
+    _, lo, hi = wilson(int(done.sum()), len(done))
+    return f"{100 * lo:.0f}-{100 * hi:.0f} %"
 
 
 def families_table(df: pd.DataFrame) -> pd.DataFrame:
@@ -144,6 +160,7 @@ def families_table(df: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(
         {
             "completion": g["completed"].apply(lambda x: f"{x.sum()}/{len(x)}"),
+            "completion_ci95": g["completed"].apply(_ci95),
             "median_time_to_100_s": g["time_to_100"].median(),
             "max_time_to_100_s": g["time_to_100"].max(),
             "false_cells": g["false_cells"].sum(),
@@ -157,6 +174,7 @@ def families_table(df: pd.DataFrame) -> pd.DataFrame:
             "completion_determinable": g["completed_determinable"].apply(
                 lambda x: f"{x.sum()}/{len(x)}"
             ),
+            "completion_determinable_ci95": g["completed_determinable"].apply(_ci95),
             "median_time_determinable_s": g["time_to_determinable"].median(),
             "max_time_determinable_s": g["time_to_determinable"].max(),
             "undeterminable_inside_mean": g["undeterminable_inside"].mean(),
@@ -234,8 +252,8 @@ def main() -> None:
         with ProcessPoolExecutor(args.workers) as pool:
             df = pd.DataFrame(list(pool.map(family_run, jobs)))
         if args.csv:
-            df.to_csv(args.csv, index=False)
-        with pd.option_context("display.width", 200, "display.max_columns", 20):
+            atomic_write(Path(args.csv), lambda f: df.to_csv(f, index=False))
+        with pd.option_context("display.width", 250, "display.max_columns", 30):
             print(families_table(df).round(3).to_string())
             failed = df[~df.completed]
             if len(failed):
@@ -253,7 +271,7 @@ def main() -> None:
     with ProcessPoolExecutor(args.workers) as pool:
         df = pd.DataFrame([row for rows in pool.map(one, jobs) for row in rows])
     if args.csv:
-        df.to_csv(args.csv, index=False)
+        atomic_write(Path(args.csv), lambda f: df.to_csv(f, index=False))
     per_obstacle = df.groupby(["scenario", "obstacle", "kind"]).agg(
         recognised=("recognised_at", lambda x: f"{x.notna().sum()}/{len(x)}"),
         median_first_recognition_s=("recognised_at", "median"),

@@ -150,3 +150,11 @@ def test_best_is_claimed_on_three_equal_runs(tmp_path):
         report.write_report(d)
     assert "best (lowest) mean at **radio.range=10**" in (d / "summary.md").read_text()
     assert isinstance(pd.read_csv(d / "summary.csv"), pd.DataFrame)
+
+
+def test_mcnemar_p_is_the_sign_test_on_the_discordant_pairs():
+    assert st.mcnemar_p(0, 0) == 1.0
+    assert st.mcnemar_p(5, 5) == 1.0
+    assert st.mcnemar_p(0, 6) == pytest.approx(2 * 0.5**6)  # all six discordant pairs one way
+    assert st.mcnemar_p(19, 23) == pytest.approx(sps.binomtest(19, 42).pvalue)
+    assert st.mcnemar_p(3, 9) == st.mcnemar_p(9, 3)

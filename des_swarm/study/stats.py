@@ -10,6 +10,8 @@
   reached the level is right-censored at its ``t_max``.
 * :func:`kaplan_meier`: the Kaplan-Meier median of censored times with its
   95 % interval (``scipy.stats.ecdf``); :func:`logrank` compares two levels.
+* :func:`mcnemar_p`: paired shares (a run completes with one setting and
+  not the other): the exact McNemar test on the discordant pairs.
 * :func:`holm`: Holm's step-down adjustment for several comparisons, and
   the confidence level each comparison's interval is drawn at.
 
@@ -208,6 +210,17 @@ def paired_t_p(differences: Sequence[float]) -> float:
     return float(stats.ttest_1samp(d, 0.0).pvalue)
 
 
+def mcnemar_p(up: int, down: int) -> float:
+    """Two-sided exact McNemar p-value of paired successes: ``up`` pairs gained, ``down`` lost.
+
+    The pairs that agree carry no information; under no effect each
+    discordant pair is up or down with probability 1/2 (the sign test,
+    ``scipy.stats.binomtest``). 1.0 with no discordant pair.
+    """
+    n = int(up) + int(down)
+    return 1.0 if n == 0 else float(stats.binomtest(int(up), n, 0.5).pvalue)
+
+
 def holm(pvalues: Sequence[float], alpha: float = 1 - CONFIDENCE) -> dict[str, np.ndarray]:
     """Holm's step-down procedure for ``m`` comparisons.
 
@@ -245,6 +258,7 @@ __all__ = [
     "holm",
     "kaplan_meier",
     "logrank",
+    "mcnemar_p",
     "paired_t_p",
     "t_interval",
     "wilson",
