@@ -368,6 +368,12 @@ class CircumnavigationConfig(_Section):
         "bay_margin) until back out over the mouth (false: such a bay is skipped)",
     )
     bay_margin: float = _f(0.3, "margin (m) of the following distance in a bay (enter_bays)", *_pos)
+    stick: bool = _f(
+        False,
+        "go on following the obstacle being circumnavigated while its closest point is within "
+        "r_s, though another is nearer (a gap under 2 d_tan between two obstacles); false: "
+        "the nearest obstacle, as in the paper",
+    )
 
 
 CORNER_MIN_TURN_DEG = 20.0

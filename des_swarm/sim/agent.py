@@ -998,6 +998,11 @@ class Agent:
         obstacles = len(np.flatnonzero(self.world.ident != WALL)) > 0
         d_tan = self.cfg.circumnavigation.d_tan
         leave_clear = self.cfg.circumnavigation.leave_clear
+        # circumnavigation.stick: the contact column of each obstacle, and how near the
+        # followed one must stay to be followed on.
+        column = {int(k): j for j, k in enumerate(self.world.ident) if k != WALL}
+        stick = self.cfg.circumnavigation.stick
+        r_s = self.cfg.sensing.r_s
         yield at_phase(env, CONTROL)
         while True:
             target = self._target if self._target is not None else self.p
@@ -1014,6 +1019,10 @@ class Agent:
             if nav is not None and obstacles:
                 c = sensors.contact
                 k = int(sensors.nearest[i])
+                if stick and nav.mode != TRACK and nav.obstacle in column:
+                    j = column[nav.obstacle]
+                    if j != k and c.distance[i, j] < r_s:
+                        k = j  # the followed obstacle, though another is nearer
                 if leave_clear:
                     nav.path_blocked = nav.mode == ROUND and self._line_occupied(self.p, target)
                 event = nav.step(
