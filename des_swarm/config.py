@@ -368,6 +368,12 @@ class CircumnavigationConfig(_Section):
         "bay_margin) until back out over the mouth (false: such a bay is skipped)",
     )
     bay_margin: float = _f(0.3, "margin (m) of the following distance in a bay (enter_bays)", *_pos)
+    leave_other: bool = _f(
+        False,
+        "leave_clear: only the followed obstacle keeps an agent rounding it (the line to the "
+        "target passes within a cell of that obstacle's pooled boundary points); a line "
+        "blocked by another obstacle alone lets it leave by eq. 23 (false: any occupied cell)",
+    )
     stick: bool = _f(
         False,
         "go on following the obstacle being circumnavigated while its closest point is within "

@@ -446,3 +446,32 @@ def test_an_agent_follows_into_a_bay_between_2_d_o_and_2_d_tan_wide():
     assert (events.kind == "circumnavigation_bay").any()
     assert r.summary["fill_false_cells"] == 0
     assert r.summary["determinable_coverage"] == 1.0
+
+
+def test_sticking_to_the_followed_obstacle_takes_agents_into_a_bay_beside_a_neighbour():
+    """L seed 69: the L's bay opens towards another obstacle about 15 m away.
+
+    Following the nearest obstacle (the paper), an agent rounding the bay's
+    first corner turns to the neighbour, then back to the L's far corner: no
+    agent comes within 10 m of the bay's concave corner in 150 s, no chord of
+    it is found, and the L's inside stays unknown. With
+    ``circumnavigation.stick`` the agents follow the L into the bay; its
+    chord closes the L, and every determinable cell is known by 150 s.
+    """
+    cfg = scenes.config("L", 69).replace({"sim.t_max": 150.0})
+    corner = np.asarray(cfg.world.obstacles[0].vertices)[3]  # the L's concave corner
+    seen = {}
+    for stick in (False, True):
+        sim = ds.Simulation(cfg.replace({"circumnavigation.stick": stick}), seed=69)
+        r = sim.run()
+        p = r.track_p.reshape(-1, 2)
+        closest = float(np.hypot(*(p - corner).T).min())
+        chords = [a.chords.chords(0) for a in sim.agents]
+        at_corner = any(len(c) and np.hypot(*(c[:, 2] - corner).T).min() < 0.5 for c in chords)
+        seen[stick] = (closest, at_corner, r.summary)
+    closest, at_corner, s = seen[False]
+    assert closest > 10.0 and not at_corner and s["obstacle_0_known"] < 0.9
+    closest, at_corner, s = seen[True]
+    assert closest < 9.0 and at_corner and s["obstacle_0_known"] == 1.0
+    assert s["determinable_coverage"] == 1.0 and s["fill_false_cells"] == 0
+    assert s["min_obstacle_distance"] > 5.0 and s["min_agent_distance"] > 6.0

@@ -1002,6 +1002,7 @@ class Agent:
         # followed one must stay to be followed on.
         column = {int(k): j for j, k in enumerate(self.world.ident) if k != WALL}
         stick = self.cfg.circumnavigation.stick
+        leave_other = self.cfg.circumnavigation.leave_other
         r_s = self.cfg.sensing.r_s
         yield at_phase(env, CONTROL)
         while True:
@@ -1024,7 +1025,11 @@ class Agent:
                     if j != k and c.distance[i, j] < r_s:
                         k = j  # the followed obstacle, though another is nearer
                 if leave_clear:
-                    nav.path_blocked = nav.mode == ROUND and self._line_occupied(self.p, target)
+                    nav.path_blocked = (
+                        nav.mode == ROUND
+                        and self._line_occupied(self.p, target)
+                        and (not leave_other or self._line_crosses(nav.obstacle, target))
+                    )
                 event = nav.step(
                     self.p,
                     self.v,
@@ -1054,6 +1059,22 @@ class Agent:
                 yield at_phase(env, CONTROL)
             else:
                 yield until_next(env, period, CONTROL)
+
+    def _line_crosses(self, k: int | None, target: np.ndarray) -> bool:
+        """Whether the segment from the agent to ``target`` passes within a cell of obstacle k.
+
+        Of obstacle k's pooled boundary points (``circumnavigation.leave_other``):
+        the line to a target behind the obstacle being rounded crosses its
+        sensed side, the line to a target behind another obstacle need not.
+        """
+        pts = self.boundary.points(k) if k is not None else np.zeros((0, 2))
+        if len(pts) == 0:
+            return True  # nothing sensed of it: as without the switch
+        a = self.p
+        ab = np.asarray(target, dtype=float) - a
+        t = np.clip((pts - a) @ ab / max(float(ab @ ab), 1e-12), 0.0, 1.0)
+        gap = pts - (a + t[:, None] * ab)
+        return bool((np.einsum("ij,ij->i", gap, gap) < self.world.grid.cell**2).any())
 
     def _line_occupied(self, a: np.ndarray, b: np.ndarray) -> bool:
         """Whether M_i has an occupied cell on the segment a-b (sampled every half cell)."""
