@@ -475,3 +475,27 @@ def test_sticking_to_the_followed_obstacle_takes_agents_into_a_bay_beside_a_neig
     assert closest < 9.0 and at_corner and s["obstacle_0_known"] == 1.0
     assert s["determinable_coverage"] == 1.0 and s["fill_false_cells"] == 0
     assert s["min_obstacle_distance"] > 5.0 and s["min_agent_distance"] > 6.0
+
+
+def test_an_agent_rounding_one_obstacle_leaves_when_only_another_blocks_its_target():
+    """U seed 111: agent 2's targets lie inside a U, behind a triangle it rounds.
+
+    With ``circumnavigation.leave_clear`` alone, the U's occupied cells on the
+    line to the target keep the agent rounding the triangle (from 60 s to 200 s
+    it never leaves it), and the team leaves most of the free area in two
+    corners unvisited. With ``circumnavigation.leave_other`` only the
+    triangle's own boundary on that line keeps it rounding: it leaves, and
+    by 200 s the team knows all but a few of the determinable cells.
+    """
+    cfg = scenes.config("U", 111).replace({"sim.t_max": 200.0})
+    out = {}
+    for other in (False, True):
+        sim = ds.Simulation(cfg.replace({"circumnavigation.leave_other": other}), seed=111)
+        s = sim.run().summary
+        leaves = sum(e.kind == "circumnavigation_leave" and e.t > 60 for e in sim.agents[2].events)
+        out[other] = (s, leaves)
+    (s, leaves) = out[False]
+    assert leaves == 0 and s["determinable_coverage"] < 0.9
+    (s, leaves) = out[True]
+    assert leaves > 0 and s["determinable_coverage"] > 0.99 and s["fill_false_cells"] == 0
+    assert s["min_obstacle_distance"] > 5.0 and s["min_agent_distance"] > 6.0
