@@ -400,7 +400,7 @@ class ChordStore:
         self._keys: dict[int, set[tuple[int, int, int, int]]] = {}
         self._chords: dict[int, list[np.ndarray]] = {}
         self.outbox = Outbox()
-        self._fresh: dict[int, int] = {}  # the broadcast's cursor
+        self.fresh_cursor: dict[int, int] = {}  # the broadcast's cursor (take_fresh)
         self.version: dict[int, int] = {}
 
     def add(self, k: int, chords: np.ndarray, relay: bool = True) -> int:
@@ -433,4 +433,4 @@ class ChordStore:
 
     def take_fresh(self) -> dict[int, np.ndarray]:
         """The chords put in the outbox since the last call, by obstacle (the broadcast)."""
-        return self.take_since(self._fresh)
+        return self.take_since(self.fresh_cursor)

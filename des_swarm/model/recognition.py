@@ -228,7 +228,7 @@ def _convex_hull(points: np.ndarray) -> np.ndarray:
     return pts[hull_chain(pts)]
 
 
-def _segment_distances(points: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+def segment_distances(points: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Distances of ``points`` (n, 2) from the segment ``a``-``b``."""
     ab = b - a
     denom = float(ab @ ab)
@@ -247,7 +247,7 @@ def _distance_outside_convex(points: np.ndarray, hull: np.ndarray) -> np.ndarray
         points[:, 0][:, None] - hull[:, 0][None, :]
     )
     inside = np.all(cr >= 0.0, axis=1)
-    dist = np.min([_segment_distances(points, hull[i], nxt[i]) for i in range(len(hull))], axis=0)
+    dist = np.min([segment_distances(points, hull[i], nxt[i]) for i in range(len(hull))], axis=0)
     return np.where(inside, 0.0, dist)
 
 
@@ -304,7 +304,7 @@ def polygon_from_sides(
         if float((vertices[i] - vertices[i - 1]) @ oriented[i][1]) <= tol:
             return "reject"  # redundant line (sides out of order or a spurious side)
     boundary = np.min(
-        [_segment_distances(pts, vertices[i - 1], vertices[i]) for i in range(n_sides)], axis=0
+        [segment_distances(pts, vertices[i - 1], vertices[i]) for i in range(n_sides)], axis=0
     )
     if boundary.max() > tol:
         return "reject"  # a stored point is not on the boundary (e.g. a missed side)
@@ -709,7 +709,7 @@ class BoundaryStore:
         self._keys: dict[int, set[tuple[int, int]]] = {}
         self._points: dict[int, list[tuple[float, float]]] = {}
         self.outbox = Outbox()
-        self._fresh: dict[int, int] = {}  # the broadcast's cursor
+        self.fresh_cursor: dict[int, int] = {}  # the broadcast's cursor (take_fresh)
         self.version: dict[int, int] = {}  # grows whenever points of that obstacle are added
         self._arrays: dict[int, tuple[int, np.ndarray]] = {}  # points(k), by version
 
@@ -751,7 +751,7 @@ class BoundaryStore:
 
     def take_fresh(self) -> dict[int, np.ndarray]:
         """The points put in the outbox since the last call, by obstacle (the broadcast)."""
-        return self.take_since(self._fresh)
+        return self.take_since(self.fresh_cursor)
 
     @property
     def obstacles(self) -> list[int]:

@@ -91,6 +91,7 @@ from ..model.recognition import (
     jump_shows_concave,
     polygon_cells,
     polygon_vertex_cells,
+    segment_distances,
     shows_concave,
 )
 from ..model.world import WALL
@@ -257,9 +258,11 @@ class Agent:
         self._contact: dict[int, tuple[np.ndarray, np.ndarray]] = {}  # last (p, q) per obstacle
         self._concave_news: set[int] = set()  # shown not convex here, not yet broadcast
         # What has gone out of the boundary, chord and mouth outboxes: the broadcast's
-        # cursors, and with recognition.boundary_policy = 'delta' each peer's, with the
-        # obstacles each peer was told are not convex.
-        self._broadcast: tuple[dict, dict, dict] = ({}, {}, {})
+        # cursors (the stores' own), and with recognition.boundary_policy = 'delta' each
+        # peer's, with the obstacles each peer was told are not convex.
+        self._broadcast = (
+            self.boundary.fresh_cursor, self.chords.fresh_cursor, self.mouths.fresh_cursor
+        )  # fmt: skip
         self._delta_boundary = rc.boundary_policy == "delta"
         self._cursors: dict[int, tuple[dict, dict, dict]] = {}
         self._told_concave: dict[int, set[int]] = {}
@@ -1070,11 +1073,8 @@ class Agent:
         pts = self.boundary.points(k) if k is not None else np.zeros((0, 2))
         if len(pts) == 0:
             return True  # nothing sensed of it: as without the switch
-        a = self.p
-        ab = np.asarray(target, dtype=float) - a
-        t = np.clip((pts - a) @ ab / max(float(ab @ ab), 1e-12), 0.0, 1.0)
-        gap = pts - (a + t[:, None] * ab)
-        return bool((np.einsum("ij,ij->i", gap, gap) < self.world.grid.cell**2).any())
+        target = np.asarray(target, dtype=float)
+        return bool((segment_distances(pts, self.p, target) < self.world.grid.cell).any())
 
     def _line_occupied(self, a: np.ndarray, b: np.ndarray) -> bool:
         """Whether M_i has an occupied cell on the segment a-b (sampled every half cell)."""
@@ -1268,7 +1268,7 @@ class Agent:
                     self._learn(store, k - offset, pts, None if cursors is None else cursors[part])
                 return
             self._learn(self.boundary, k, pts, None if cursors is None else cursors[0])
-            if not_convex:
+            if not_convex and cursors is not None:  # 'delta': the sender needs no news of k
                 self._told_concave.setdefault(msg.sender, set()).add(k)
             if not_convex and k not in self._concave:
                 self._concave.add(k)
