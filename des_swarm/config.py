@@ -369,7 +369,7 @@ class CircumnavigationConfig(_Section):
     )
     bay_margin: float = _f(0.3, "margin (m) of the following distance in a bay (enter_bays)", *_pos)
     leave_other: bool = _f(
-        False,
+        True,
         "leave_clear: only the followed obstacle keeps an agent rounding it (the line to the "
         "target passes within a cell of that obstacle's pooled boundary points); a line "
         "blocked by another obstacle alone lets it leave by eq. 23 (false: any occupied cell)",
@@ -1272,6 +1272,7 @@ EXTENSIONS_OFF: dict[str, Any] = {
     "recalc.stuck_window": 0,
     "circumnavigation.lap_release": False,
     "circumnavigation.leave_clear": False,
+    "circumnavigation.leave_other": False,
 }
 """Overrides that switch off every mechanism added so that exploration always finishes
 (pooled boundaries, hull fill, arc fit, the jump test, set-aside targets, stuck detector,

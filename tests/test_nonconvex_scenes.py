@@ -26,6 +26,9 @@ scenes = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(scenes)
 
 SEEDS = (0, 1, 2)
+PINNED = {"circumnavigation.leave_other": False}
+"""Tests that document one mechanism on one scene's trajectories, measured before
+``circumnavigation.leave_other`` was on by default: they pin it off to keep them."""
 
 
 def alone(ob: ObstacleSpec, extent: float) -> World:
@@ -176,7 +179,9 @@ def test_a_corner_whose_jumps_fall_beyond_r_s_is_closed_by_the_known_pocket():
     was (the convex obstacles' hull fills steer the agents, and the runs are
     chaotic).
     """
-    cfg = scenes.config("plus", 23).replace({"sim.t_max": 400.0, "recognition.hull_max_gap": 6.0})
+    cfg = scenes.config("plus", 23).replace(
+        {"sim.t_max": 400.0, "recognition.hull_max_gap": 6.0, **PINNED}
+    )
     world = World(cfg.world)
     inside = world.obstacle_cells() == 0
     on = ds.run(cfg, seed=23)
@@ -218,7 +223,9 @@ def test_cells_closed_off_by_narrow_mouths_stop_being_targets():
     scene's trajectories as measured, with the hull closure at 6 m as it was
     (with 2 m the run without settling happens to explore its free cells too).
     """
-    cfg = scenes.config("U", 5).replace({"sim.t_max": 400.0, "recognition.hull_max_gap": 6.0})
+    cfg = scenes.config("U", 5).replace(
+        {"sim.t_max": 400.0, "recognition.hull_max_gap": 6.0, **PINNED}
+    )
     sim = ds.Simulation(cfg, seed=5)
     chosen_settled = []
     for a in sim.agents:  # every target as it is set, against the cells settled then
@@ -315,7 +322,7 @@ def test_a_plus_corner_passed_beyond_r_s_is_closed_from_its_view():
     """plus seed 23: obstacle 1's corner was passed 12-13 m away; its chord waited for a
     pocket no agent sensed, and 178 inside cells stayed unknown at 400 s. Tracked to the
     corner's view, the pocket is sensed and the run completes."""
-    cfg = scenes.config("plus", 23).replace({"sim.t_max": 400.0})
+    cfg = scenes.config("plus", 23).replace({"sim.t_max": 400.0, **PINNED})
     r = ds.run(cfg, seed=23)
     assert r.summary["fill_false_cells"] == 0
     assert r.summary["reachable_coverage"] == 1.0
@@ -330,7 +337,7 @@ def test_too_close_memory_ends_a_flip_between_two_conflicts():
     conflict of the moment; the discs excluded in the last second now stay
     excluded, so the agent settles on a third target.
     """
-    cfg = scenes.config("U", 23).replace({"sim.t_max": 300.0})
+    cfg = scenes.config("U", 23).replace({"sim.t_max": 300.0, **PINNED})
 
     def worst_second(memory: float) -> int:
         r = ds.run(cfg.replace({"recalc.too_close_memory": memory}), seed=23)
@@ -440,7 +447,9 @@ def test_an_agent_follows_into_a_bay_between_2_d_o_and_2_d_tan_wide():
     """U seed 22 (a 12.9 m bay; d_o = 6, d_tan = 7 m): with ``circumnavigation.enter_bays``
     an agent rounding a mouth corner finds the mouth and follows into the bay at the lower
     distance, and the run identifies every determinable cell (0.981 without)."""
-    cfg = scenes.config("U", 22).replace({"sim.t_max": 400.0, "circumnavigation.enter_bays": True})
+    cfg = scenes.config("U", 22).replace(
+        {"sim.t_max": 400.0, "circumnavigation.enter_bays": True, **PINNED}
+    )
     r = ds.run(cfg, seed=0)
     events = ds.events_frame(r)
     assert (events.kind == "circumnavigation_bay").any()
@@ -458,7 +467,7 @@ def test_sticking_to_the_followed_obstacle_takes_agents_into_a_bay_beside_a_neig
     ``circumnavigation.stick`` the agents follow the L into the bay; its
     chord closes the L, and every determinable cell is known by 150 s.
     """
-    cfg = scenes.config("L", 69).replace({"sim.t_max": 150.0})
+    cfg = scenes.config("L", 69).replace({"sim.t_max": 150.0, **PINNED})
     corner = np.asarray(cfg.world.obstacles[0].vertices)[3]  # the L's concave corner
     seen = {}
     for stick in (False, True):
