@@ -356,6 +356,12 @@ class CircumnavigationConfig(_Section):
         "after a full lap round one obstacle (bearing turned 360 deg) without reaching the "
         "target, set the target aside and leave the obstacle (false: the paper)",
     )
+    lap_across: bool = _f(
+        False,
+        "lap_release: each obstacle's lap count runs for the whole circumnavigation, across "
+        "switches to another obstacle and back (a figure of eight ends in a lap); false: "
+        "the count restarts at each switch",
+    )
     leave_clear: bool = _f(
         True,
         "leave an extremity (eq. 23) only when the agent's map shows no occupied cell on "

@@ -174,6 +174,30 @@ def test_each_full_lap_round_one_obstacle_is_reported_once():
         assert off.step(p, v, -3 * p, np.zeros(2), 6.5, 0, k * 0.05) != "lap"
 
 
+def test_a_figure_of_eight_ends_in_a_lap_only_when_the_count_runs_across_switches():
+    """Three quarters round obstacle 0, three round obstacle 1, and so on, never in TRACK:
+    the count restarting at each switch never reaches a lap; per obstacle over the whole
+    circumnavigation (``lap_across``), obstacle 0's turns reach 360 deg on its second pass."""
+    centres = {0: np.array([-6.5, 0.0]), 1: np.array([6.5, 0.0])}
+
+    def events(across: bool) -> list[tuple[int, str | None]]:
+        nav = Circumnavigator(Params(lap_release=True, lap_across=across, stall_time=0.0))
+        out, done = [], {0: 0.0, 1: 0.0}
+        for phase in range(6):
+            k, sense = phase % 2, 1 if phase % 2 == 0 else -1
+            for _ in range(150):  # 1.5 pi in steps of pi / 100
+                a = done[k]
+                p = centres[k] + 6.5 * np.array([math.cos(a), math.sin(a)])
+                v = sense * np.array([-math.sin(a), math.cos(a)])
+                out.append((phase, nav.step(p, v, np.array([0.0, 40.0]), centres[k], 6.5, k)))
+                done[k] += sense * math.pi / 100
+        return out
+
+    assert all(e != "lap" for _, e in events(False))
+    laps = [phase for phase, e in events(True) if e == "lap"]
+    assert laps and laps[0] == 2  # obstacle 0's second pass
+
+
 def test_a_blocked_line_to_the_target_keeps_the_agent_rounding():
     def rounding(blocked: bool) -> str | None:
         nav = Circumnavigator(Params(stall_time=0.0))

@@ -34,7 +34,12 @@ circumnavigates one obstacle;
 after a full lap (360 deg) without leaving it, :meth:`Circumnavigator.step`
 reports ``"lap"``. The agent then sets its target aside (it lies behind or
 inside the obstacle, out of reach) and the navigator goes back to TRACK, so
-no agent circles an obstacle for longer than one lap on one target.
+no agent circles an obstacle for longer than one lap on one target. The count
+restarts whenever the followed obstacle changes, so an agent going round two
+obstacles in a figure of eight never completes one. With ``lap_across``
+(``circumnavigation.lap_across``) each obstacle keeps its own count for the
+whole circumnavigation, from leaving TRACK to coming back to it: the turns
+round one obstacle add up across the passes round the other.
 
 Clear leave (``circumnavigation.leave_clear``, not in the paper): eq. (23)
 fires as soon as the heading points at the target, even when the target lies
@@ -68,6 +73,7 @@ class Params:
     stall_time: float = 5.0  # s slower than stall_speed while circumnavigating: reverse (0 = never)
     stall_speed: float = 0.5  # m/s
     lap_release: bool = False  # report "lap" after a full turn round one obstacle
+    lap_across: bool = False  # count each obstacle's turns across switches (lap_release)
     bay_d_o: float = 0.0  # d_o: enter bays between 2 d_o and 2 d_tan wide (0 = never)
     bay_margin: float = 0.3  # m, above d_o and below half a bay's mouth
 
@@ -123,8 +129,9 @@ class Circumnavigator:
         self.p_tt: np.ndarray | None = None
         self._senses: dict[int | None, int] = {}  # turning sense used round each obstacle
         self._slow_since: float | None = None
-        self._turned = 0.0  # heading rotation (rad) round the current obstacle
-        self._heading: tuple[float, float] | None = None  # bearing from the obstacle
+        # Lap count: per obstacle, the bearing's rotation (rad) and its last direction.
+        self._turned: dict[int | None, float] = {}
+        self._heading: dict[int | None, tuple[float, float]] = {}
         self._last_ob: int | None = None
         # Set by the agent before each step: its map shows an occupied cell on the straight
         # line to the target, so eq. (23) must not fire (``circumnavigation.leave_clear``).
@@ -273,25 +280,37 @@ class Circumnavigator:
         Counted on the direction from the obstacle point (the sensed one, or
         p_e while rounding) to the agent: it turns once per lap whatever the
         shape, and, unlike the heading, it does not spin when the agent
-        jitters in place.
+        jitters in place. The count restarts when the obstacle changes, or with
+        ``lap_across`` only when the circumnavigation ends (TRACK); back on an
+        obstacle, the bearing's change while away counts too.
         """
         if self.mode == TRACK:
-            self._turned, self._heading, self._last_ob = 0.0, None, None
+            self._turned.clear()
+            self._heading.clear()
+            self._last_ob = None
             return False
-        if self.obstacle != self._last_ob:
-            self._turned, self._heading, self._last_ob = 0.0, None, self.obstacle
+        ob = self.obstacle
+        if ob != self._last_ob:
+            if not self.params.lap_across:
+                self._turned.clear()
+                self._heading.clear()
+            self._last_ob = ob
         ref = point if point is not None and self.mode == FOLLOW else self.p_e
         if ref is None:
             return False
         nx, ny = float(p[0]) - float(ref[0]), float(p[1]) - float(ref[1])
         norm = math.hypot(nx, ny)
+        turned = self._turned.get(ob, 0.0)
         if norm > 1e-9:
             nx, ny = nx / norm, ny / norm
-            if self._heading is not None:
-                self._turned += _angle(*self._heading, nx, ny)
-            self._heading = (nx, ny)
-        if abs(self._turned) >= 2 * math.pi:
-            self._turned, self._heading = 0.0, None
+            last = self._heading.get(ob)
+            if last is not None:
+                turned += _angle(*last, nx, ny)
+            self._heading[ob] = (nx, ny)
+        self._turned[ob] = turned
+        if abs(turned) >= 2 * math.pi:
+            self._turned.clear()
+            self._heading.clear()
             return True
         return False
 

@@ -200,6 +200,7 @@ class Agent:
                     cn.stall_time,
                     cn.stall_speed,
                     cn.lap_release,
+                    cn.lap_across,
                     cfg.control.d_o if cn.enter_bays else 0.0,
                     cn.bay_margin,
                 )
