@@ -13,8 +13,11 @@ interval (``below``: the whole interval is under it). ``paired`` matches the
 runs of two files by family and scene seed (the same scenes, run with two
 settings): per family and in all, the completions of each, the runs gained
 and lost, the exact McNemar p-value (:func:`des_swarm.study.stats.mcnemar_p`),
-the free cells left, false cells and the safety minima. Written against the
-library's public API only.
+the free cells left, false cells and the safety minima, and over the pairs that
+identify every determinable cell under both settings the median time to do so
+under each, the median of the paired differences (new - base) and the
+Wilcoxon signed-rank p-value (:func:`des_swarm.study.stats.wilcoxon_p`).
+Written against the library's public API only.
 """
 
 from __future__ import annotations
@@ -79,6 +82,14 @@ def paired(base: pd.DataFrame, new: pd.DataFrame) -> pd.DataFrame:
             row[f"{name}_up"] = _runs(up, family)
             row[f"{name}_down"] = _runs(down, family)
             row[f"{name}_p"] = stats.mcnemar_p(len(up), len(down))
+        if "time_to_determinable_base" in g:
+            both = g[g["completed_determinable_base"] & g["completed_determinable_new"]]
+            t0, t1 = both["time_to_determinable_base"], both["time_to_determinable_new"]
+            row["time_pairs"] = len(both)
+            row["time_base_median_s"] = float(t0.median())
+            row["time_new_median_s"] = float(t1.median())
+            row["time_diff_median_s"] = float((t1 - t0).median())
+            row["time_p"] = stats.wilcoxon_p(t1 - t0)
         for col in ("unknown_free", "false_cells"):
             if f"{col}_base" in g:
                 row[f"{col}_base"] = int(g[f"{col}_base"].sum())

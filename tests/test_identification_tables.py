@@ -69,6 +69,18 @@ def test_paired_names_the_runs_gained_and_lost_with_the_exact_mcnemar_p(tmp_path
     assert out.returncode == 0 and "2, 3, 5" in out.stdout, out.stderr
 
 
+def test_paired_times_compare_the_pairs_complete_under_both(repo_root):
+    base = _rows("L", [True, True, True, False, True, True])
+    new = _rows("L", [True, True, True, True, False, True])
+    base["time_to_determinable"] = [100.0, 120.0, 90.0, None, 200.0, 150.0]
+    new["time_to_determinable"] = [80.0, 125.0, 70.0, 60.0, None, 110.0]
+    t = _module(repo_root).paired(base, new).set_index("family").loc["L"]
+    assert t.time_pairs == 4  # seeds 3 and 4 completed under one setting only
+    assert (t.time_base_median_s, t.time_new_median_s) == (110.0, 95.0)
+    assert t.time_diff_median_s == -20.0  # of -20, +5, -20, -40
+    assert t.time_p == pytest.approx(sps.wilcoxon([-20.0, 5.0, -20.0, -40.0]).pvalue)
+
+
 @pytest.mark.parametrize(
     ("args", "message"),
     [

@@ -158,3 +158,10 @@ def test_mcnemar_p_is_the_sign_test_on_the_discordant_pairs():
     assert st.mcnemar_p(0, 6) == pytest.approx(2 * 0.5**6)  # all six discordant pairs one way
     assert st.mcnemar_p(19, 23) == pytest.approx(sps.binomtest(19, 42).pvalue)
     assert st.mcnemar_p(3, 9) == st.mcnemar_p(9, 3)
+
+
+def test_wilcoxon_p_drops_ties_and_is_scipys_signed_rank_test():
+    d = [-3.0, -2.5, 0.0, -1.0, 4.0, -6.0, 0.0, -0.5]
+    assert st.wilcoxon_p(d) == pytest.approx(sps.wilcoxon([x for x in d if x]).pvalue)
+    assert st.wilcoxon_p([0.0, 0.0]) != st.wilcoxon_p([0.0, 0.0])  # NaN: nothing to rank
+    assert st.wilcoxon_p([-1.0, -2.0, -3.0, -4.0, -5.0, -6.0]) == pytest.approx(2 / 2**6)

@@ -210,6 +210,20 @@ def paired_t_p(differences: Sequence[float]) -> float:
     return float(stats.ttest_1samp(d, 0.0).pvalue)
 
 
+def wilcoxon_p(differences: Sequence[float]) -> float:
+    """Two-sided p-value of the Wilcoxon signed-rank test of paired differences (median 0).
+
+    Zero differences carry no sign and are dropped (``zero_method="wilcox"``);
+    NaN when none is left. Unlike :func:`paired_t_p` it assumes no normality:
+    times to completion are skewed and bounded by the horizon.
+    """
+    d = np.asarray(differences, dtype=float)
+    d = d[d != 0.0]
+    if len(d) == 0:
+        return NAN
+    return float(stats.wilcoxon(d).pvalue)
+
+
 def mcnemar_p(up: int, down: int) -> float:
     """Two-sided exact McNemar p-value of paired successes: ``up`` pairs gained, ``down`` lost.
 
