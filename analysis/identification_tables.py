@@ -83,7 +83,8 @@ def paired(base: pd.DataFrame, new: pd.DataFrame) -> pd.DataFrame:
             row[f"{name}_down"] = _runs(down, family)
             row[f"{name}_p"] = stats.mcnemar_p(len(up), len(down))
         if "time_to_determinable_base" in g:
-            both = g[g["completed_determinable_base"] & g["completed_determinable_new"]]
+            done = g["completed_determinable_base"].astype(bool)
+            both = g[done & g["completed_determinable_new"].astype(bool)]
             t0, t1 = both["time_to_determinable_base"], both["time_to_determinable_new"]
             row["time_pairs"] = len(both)
             row["time_base_median_s"] = float(t0.median())
