@@ -380,6 +380,13 @@ class CircumnavigationConfig(_Section):
         "target passes within a cell of that obstacle's pooled boundary points); a line "
         "blocked by another obstacle alone lets it leave by eq. 23 (false: any occupied cell)",
     )
+    free_side: bool = _f(
+        False,
+        "no surface following (eqs. 19-22) while the target lies on the agent's side of the "
+        "tangent at the closest point and the agent's map shows no occupied cell on the "
+        "straight line to it: the target is tracked (eq. 13); false: the paper, which "
+        "follows every obstacle within d_tan",
+    )
     stick: bool = _f(
         False,
         "go on following the obstacle being circumnavigated while its closest point is within "

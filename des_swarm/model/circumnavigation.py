@@ -76,6 +76,7 @@ class Params:
     lap_across: bool = False  # count each obstacle's turns across switches (lap_release)
     bay_d_o: float = 0.0  # d_o: enter bays between 2 d_o and 2 d_tan wide (0 = never)
     bay_margin: float = 0.3  # m, above d_o and below half a bay's mouth
+    free_side: bool = False  # no surface following while the target lies on the free side
 
 
 def _angle(ax: float, ay: float, bx: float, by: float) -> float:
@@ -136,6 +137,9 @@ class Circumnavigator:
         # Set by the agent before each step: its map shows an occupied cell on the straight
         # line to the target, so eq. (23) must not fire (``circumnavigation.leave_clear``).
         self.path_blocked = False
+        # Set by the agent before each step: its map shows no occupied cell on the straight
+        # line to the target (``circumnavigation.free_side``).
+        self.line_clear = False
         # Entering a bay (``circumnavigation.enter_bays``): the lower following distance, the
         # mouth's corners and the side of its line the agent came from; the closest point,
         # where it settled and the agent's position then (a vertex holds still).
@@ -168,7 +172,8 @@ class Circumnavigator:
 
         Returns:
             ``"start"``, ``"round"``, ``"follow"``, ``"leave"``, ``"reverse"``, ``"lap"``,
-            ``"bay"`` (a bay's mouth found, ``enter_bays``) or ``None``.
+            ``"bay"`` (a bay's mouth found, ``enter_bays``), ``"free_side"`` (the target
+            lies on the free side, ``free_side``) or ``None``.
         """
         prm = self.params
         px, py = float(p[0]), float(p[1])
@@ -182,6 +187,13 @@ class Circumnavigator:
         bay = prm.bay_d_o > 0 and self._bay(px, py, point, distance, obstacle)
         near = point is not None and distance < self.following
         event = None
+        if near and prm.free_side and self.line_clear and self._on_free_side(p, target, point):
+            near = False  # the obstacle is not in the way: track the target (eq. 13)
+            if self.mode != TRACK:
+                self.mode = TRACK
+                event = "free_side"
+                self.p_tt = None
+                self.d_in = self._mouth = None
         if near:
             beta = _angle(hx, hy, float(point[0]) - px, float(point[1]) - py)
             if self.mode == TRACK or obstacle != self.obstacle:
@@ -222,6 +234,22 @@ class Circumnavigator:
             self.p_tt = None
             event = "lap"
         return event
+
+    @staticmethod
+    def _on_free_side(p: np.ndarray, target: np.ndarray, point: np.ndarray) -> bool:
+        """Whether the target lies beyond the tangent at the closest point, on the agent's side.
+
+        ``(p_t - p_hat) . (p - p_hat) > 0``: the target is in the open half-plane
+        that the line through the closest point p_hat, normal to ``p - p_hat``,
+        bounds on the agent's side (``circumnavigation.free_side``, not in the
+        paper). For a convex obstacle that half-plane holds no obstacle point,
+        so the straight path to the target is free and eqs. 19-22 would only
+        lead the agent along the surface, away from a target beside it.
+        """
+        nx, ny = float(p[0]) - float(point[0]), float(p[1]) - float(point[1])
+        return (float(target[0]) - float(point[0])) * nx + (
+            float(target[1]) - float(point[1])
+        ) * ny > 0.0
 
     def _bay(
         self, px: float, py: float, point: np.ndarray | None, distance: float, obstacle: int | None

@@ -203,6 +203,7 @@ class Agent:
                     cn.lap_across,
                     cfg.control.d_o if cn.enter_bays else 0.0,
                     cn.bay_margin,
+                    cn.free_side,
                 )
             )
             if cn.enabled
@@ -1007,6 +1008,7 @@ class Agent:
         column = {int(k): j for j, k in enumerate(self.world.ident) if k != WALL}
         stick = self.cfg.circumnavigation.stick
         leave_other = self.cfg.circumnavigation.leave_other
+        free_side = self.cfg.circumnavigation.free_side
         r_s = self.cfg.sensing.r_s
         yield at_phase(env, CONTROL)
         while True:
@@ -1033,6 +1035,10 @@ class Agent:
                         nav.mode == ROUND
                         and self._line_occupied(self.p, target)
                         and (not leave_other or self._line_crosses(nav.obstacle, target))
+                    )
+                if free_side:
+                    nav.line_clear = float(c.distance[i, k]) < nav.following and not (
+                        self._line_occupied(self.p, target)
                     )
                 event = nav.step(
                     self.p,
