@@ -185,3 +185,28 @@ def test_a_concave_corner_is_not_a_bay_mouth():
     # length, but the point before it was a moving foot, not a vertex.
     nav.step(p, v, target, np.array([-6.4, 13.8]), 6.9, 0)
     assert nav.d_in is None
+
+
+def test_a_target_on_the_free_side_is_tracked_not_followed_round():
+    """``circumnavigation.free_side``: an agent 6.5 m above a long wall y = 0 (obstacle
+    below) whose target lies up and ahead, on its side of the tangent at the closest
+    point, tracks the target; one whose target lies below the wall's line, or whose map
+    shows an occupied cell on the line to it, or with the switch off, follows the wall."""
+    p, v, q = np.array([0.0, 6.5]), np.array([1.0, 0.0]), np.array([0.0, 0.0])
+    beside, behind = np.array([30.0, 20.0]), np.array([30.0, -20.0])
+    for prm, target, clear, mode in (
+        (Params(free_side=True), beside, True, TRACK),
+        (Params(free_side=True), behind, True, FOLLOW),
+        (Params(free_side=True), beside, False, FOLLOW),
+        (Params(), beside, True, FOLLOW),
+    ):
+        nav = Circumnavigator(prm)
+        nav.line_clear = clear
+        nav.step(p, v, target, q, 6.5, 0)
+        assert nav.mode == mode and nav.active == (mode != TRACK)
+    # Following the wall when the target comes round to the free side: back to tracking.
+    nav = Circumnavigator(Params(free_side=True))
+    nav.line_clear = True
+    assert nav.step(p, v, behind, q, 6.5, 0) == "start"
+    assert nav.step(p + v, v, beside, q + v, 6.5, 0) == "free_side"
+    assert nav.mode == TRACK and nav.p_tt is None

@@ -508,3 +508,29 @@ def test_an_agent_rounding_one_obstacle_leaves_when_only_another_blocks_its_targ
     (s, leaves) = out[True]
     assert leaves > 0 and s["determinable_coverage"] > 0.99 and s["fill_false_cells"] == 0
     assert s["min_obstacle_distance"] > 5.0 and s["min_agent_distance"] > 6.0
+
+
+def test_a_target_beside_a_long_side_is_tracked_not_followed_round_the_obstacle():
+    """U seed 60: the free corner of the area beside the rotated U's long outer side.
+
+    Following every obstacle within d_tan (the paper), an agent whose target lies
+    in that corner follows the side, which leads it past the target, and eq. 23
+    lets it leave only where its heading points at the target: it goes on round
+    the U, the lap release sets the target aside, and the corner's free cells stay
+    unknown at 200 s. With ``circumnavigation.free_side`` an agent whose target
+    lies on its side of the tangent at the closest point tracks it (eq. 13), and
+    the team knows every cell of the scene by 200 s.
+    """
+    cfg = scenes.config("U", 60).replace({"sim.t_max": 200.0})
+    world = World(cfg.world)
+    g = world.grid
+    corner = (g.xc[None, :] > 25.0) & (g.yc[:, None] < -25.0) & (world.truth == 1)
+    out = {}
+    for free_side in (False, True):
+        r = ds.run(cfg.replace({"circumnavigation.free_side": free_side}), seed=60)
+        out[free_side] = (int((r.maps["team"][corner] == 0).sum()), r.summary)
+    left, s = out[False]
+    assert left > 100 and s["coverage"] < 0.99
+    left, s = out[True]
+    assert left == 0 and s["coverage"] == 1.0 and s["fill_false_cells"] == 0
+    assert s["min_obstacle_distance"] > 5.0 and s["min_agent_distance"] > 6.0
