@@ -381,7 +381,7 @@ class CircumnavigationConfig(_Section):
         "blocked by another obstacle alone lets it leave by eq. 23 (false: any occupied cell)",
     )
     free_side: bool = _f(
-        False,
+        True,
         "no surface following (eqs. 19-22) while the target lies on the agent's side of the "
         "tangent at the closest point and the agent's map shows no occupied cell on the "
         "straight line to it: the target is tracked (eq. 13); false: the paper, which "
@@ -1286,6 +1286,7 @@ EXTENSIONS_OFF: dict[str, Any] = {
     "circumnavigation.lap_release": False,
     "circumnavigation.leave_clear": False,
     "circumnavigation.leave_other": False,
+    "circumnavigation.free_side": False,
 }
 """Overrides that switch off every mechanism added so that exploration always finishes
 (pooled boundaries, hull fill, arc fit, the jump test, set-aside targets, stuck detector,

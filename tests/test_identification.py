@@ -31,11 +31,11 @@ def test_recognition_identifies_every_cell(seed, paper_only):
 
 
 def test_without_recognition_coverage_levels_off_below_full():
-    r = ds.run(ds.load(overrides={"sim.t_max": 90.0, "recognition.enabled": False}), seed=0)
+    r = ds.run(ds.load(overrides={"sim.t_max": 150.0, "recognition.enabled": False}), seed=0)
     cov = np.array([row["coverage"] for row in r.timeseries])
     t = np.array([row["t"] for row in r.timeseries])
     assert cov[-1] < 0.99
-    late = cov[t >= 60.0]
+    late = cov[t >= 120.0]
     assert late.max() - late.min() < 0.01  # a plateau: less than 1 % gained in the last 30 s
     assert r.summary["fill_cells"] == 0
 

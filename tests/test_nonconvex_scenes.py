@@ -26,9 +26,10 @@ scenes = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(scenes)
 
 SEEDS = (0, 1, 2)
-PINNED = {"circumnavigation.leave_other": False}
+PINNED = {"circumnavigation.leave_other": False, "circumnavigation.free_side": False}
 """Tests that document one mechanism on one scene's trajectories, measured before
-``circumnavigation.leave_other`` was on by default: they pin it off to keep them."""
+``circumnavigation.leave_other`` and ``circumnavigation.free_side`` were on by default:
+they pin both off to keep them."""
 
 
 def alone(ob: ObstacleSpec, extent: float) -> World:
@@ -284,7 +285,7 @@ def test_narrow_mouths_are_shared_so_no_teammate_chases_what_they_close_off():
     """U seed 27: one agent sees the 4.8 m mouth of U 0; before mouths were sent, the
     other two kept choosing targets inside that U (swapping them back to the first
     by the crossed criterion) from 200 s on, and 226 free cells stayed unvisited."""
-    cfg = scenes.config("U", 27).replace({"sim.t_max": 400.0})
+    cfg = scenes.config("U", 27).replace({"sim.t_max": 400.0, **PINNED})
     sim = ds.Simulation(cfg, seed=27)
     r = sim.run()
     assert sum(len(a.mouths.chords(0)) > 0 for a in sim.agents) >= 2  # sent once: best effort
@@ -352,7 +353,7 @@ def test_a_hull_fill_leaves_a_narrow_notch_of_a_large_scene_alone():
     """U seed 100 on 200 m (6 non-convex, 4 convex obstacles), 10 agents: by 60 s a hull
     fill had closed a U across its 4.8 m notch from points traced on both sides of it."""
     cfg = scenes.config("U", 100, 200.0, nonconvex=6, convex=4).replace(
-        {"sim.t_max": 60.0, "agents.count": 10}
+        {"sim.t_max": 60.0, "agents.count": 10, **PINNED}
     )
     assert ds.run(cfg, seed=100).summary["fill_false_cells"] == 0
     old = cfg.replace({"recognition.hull_max_gap": 6.0})
@@ -496,7 +497,7 @@ def test_an_agent_rounding_one_obstacle_leaves_when_only_another_blocks_its_targ
     triangle's own boundary on that line keeps it rounding: it leaves, and
     by 200 s the team knows all but a few of the determinable cells.
     """
-    cfg = scenes.config("U", 111).replace({"sim.t_max": 200.0})
+    cfg = scenes.config("U", 111).replace({"sim.t_max": 200.0, "circumnavigation.free_side": False})
     out = {}
     for other in (False, True):
         sim = ds.Simulation(cfg.replace({"circumnavigation.leave_other": other}), seed=111)
