@@ -1030,16 +1030,20 @@ class Agent:
                     j = column[nav.obstacle]
                     if j != k and c.distance[i, j] < r_s:
                         k = j  # the followed obstacle, though another is nearer
+                near = float(c.distance[i, k]) < nav.following
+                rounding = nav.mode == ROUND
+                # One map check of the line to the target serves both switches.
+                occupied = ((leave_clear and rounding) or (free_side and near)) and (
+                    self._line_occupied(self.p, target)
+                )
                 if leave_clear:
                     nav.path_blocked = (
-                        nav.mode == ROUND
-                        and self._line_occupied(self.p, target)
+                        rounding
+                        and occupied
                         and (not leave_other or self._line_crosses(nav.obstacle, target))
                     )
                 if free_side:
-                    nav.line_clear = float(c.distance[i, k]) < nav.following and not (
-                        self._line_occupied(self.p, target)
-                    )
+                    nav.line_clear = near and not occupied
                 event = nav.step(
                     self.p,
                     self.v,
