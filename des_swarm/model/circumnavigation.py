@@ -184,7 +184,7 @@ class Circumnavigator:
             heading_alpha = 0.0
         else:
             heading_alpha = _angle(hx, hy, tx, ty)
-        bay = prm.bay_d_o > 0 and self._bay(px, py, point, distance, obstacle)
+        bay = prm.bay_d_o > 0 and self._bay(px, py, point, obstacle)
         near = point is not None and distance < self.following
         event = None
         if near and prm.free_side and self.line_clear and self._on_free_side(p, target, point):
@@ -251,18 +251,18 @@ class Circumnavigator:
             float(target[1]) - float(point[1])
         ) * ny > 0.0
 
-    def _bay(
-        self, px: float, py: float, point: np.ndarray | None, distance: float, obstacle: int | None
-    ) -> bool:
+    def _bay(self, px: float, py: float, point: np.ndarray | None, obstacle: int | None) -> bool:
         """Step 4 of the bay method (``circumnavigation.enter_bays``, not in the paper).
 
-        While following, the closest point that held still at a vertex A while the
-        agent moved on (at least half a metre) and then jumps to a point B of the
-        same obstacle, 2 d_o < |AB| < 2 d_tan away, marks a bay's mouth too narrow
-        to enter at d_tan. The following distance becomes ``d_in = max(d_o +
-        margin, |AB| / 2 - margin)`` (eqs. 19-22 with d_in for d_tan) until the
-        agent is back on the side of the line AB it came from. Returns whether a
-        mouth was found at this step.
+        While circumnavigating (FOLLOW or ROUND, at any distance: the following
+        distance of eqs. 19-22 hovers round d_tan, and a gate at d_tan lost the
+        vertex at every step beyond it), the closest point that held still at a
+        vertex A while the agent moved on (at least half a metre) and then jumps
+        to a point B of the same obstacle, 2 d_o < |AB| < 2 d_tan away, marks a
+        bay's mouth too narrow to enter at d_tan. The following distance becomes
+        ``d_in = max(d_o + margin, |AB| / 2 - margin)`` (eqs. 19-22 with d_in for
+        d_tan) until the agent is back on the side of the line AB it came from.
+        Returns whether a mouth was found at this step.
         """
         prm = self.params
         if self._mouth is not None:
@@ -275,7 +275,7 @@ class Circumnavigator:
                 self._inside = True
         if obstacle != self.obstacle and self._mouth is not None and point is not None:
             self.d_in = self._mouth = None  # following another obstacle
-        if point is None or distance >= prm.d_tan or self.mode == TRACK:
+        if point is None or self.mode == TRACK:
             self._still = None
             return False
         found = False
