@@ -172,6 +172,24 @@ def test_a_bay_mouth_between_2_d_o_and_2_d_tan_lowers_the_following_distance():
         assert nav.d_in is None and event != "bay"
 
 
+def test_a_bay_mouth_is_found_while_the_following_distance_hovers_about_d_tan():
+    """The potential field holds a circumnavigating agent about d_tan from the surface,
+    a little above it half the time (eq. 22 rounds it then). The mouth must still be
+    found: the vertex held still is kept however far, above d_tan, the agent swings."""
+    a, b = np.array([0.0, 0.0]), np.array([13.0, 0.0])
+    target = np.array([40.0, 40.0])
+    for wobble in (0.0, 0.1):
+        nav = Circumnavigator(Params(bay_d_o=6.0, d_tan=7.0))
+        for k in range(41):
+            radius = 6.9 + wobble * (k % 2) * 2  # 6.9, 7.1, 6.9, ... with the wobble
+            ang = -np.pi / 2 + (np.pi / 2 - 0.3) * k / 40
+            p = a + radius * np.array([np.cos(ang), np.sin(ang)])
+            nav.step(p, np.array([-np.sin(ang), np.cos(ang)]), target, a.copy(), radius, 0)
+        p = (a + b) / 2 + np.array([0.0, -np.sqrt(6.9**2 - 6.5**2)])
+        event = nav.step(p, np.array([1.0, 0.0]), target, b.copy(), 6.9, 0)
+        assert event == "bay" and nav.d_in == pytest.approx(6.3), wobble
+
+
 def test_a_concave_corner_is_not_a_bay_mouth():
     """The closest point of a concave corner moves along a side before it jumps: no mouth,
     even where the jump is as long as a bay's mouth (an acute corner)."""
