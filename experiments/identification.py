@@ -5,11 +5,13 @@ Usage: python experiments/identification.py [SCENARIO.toml ...] [--seeds 5] [--t
        python experiments/identification.py --families paper,convex,crowded,near_walls
        [--seeds 10] [--first-seed 0] [--t-max 400] [--set KEY=VALUE ...] [--workers 2]
        [--csv rows.csv] [--extent 100] [--nonconvex 2] [--convex 2]
+       python experiments/identification.py --runs U:36,U:133,mixed:11 [--t-max 400] ...
 
 With ``--families`` (names from ``experiments/scenes.py``, or the non-convex
 ``L, U, T, plus, star, blob, mixed`` of ``experiments/nonconvex_scenes.py``),
 every seed draws a fresh scene of that family and runs it once with the same
-seed; the table has one row per family: completion (100 % identification of
+seed (``--runs FAMILY:SEED,...`` runs chosen scenes only, e.g. the failures
+of an earlier table); the table has one row per family: completion (100 % identification of
 the reachable cells within t_max: every cell but the free ones no agent can
 sense), median and max time to it over the completed runs, false cells (filled
 cells whose centre is free, summed), recall (share of obstacle cells marked
@@ -54,6 +56,8 @@ HERE = Path(__file__).parent
 sys.path.insert(0, str(HERE))
 import nonconvex_scenes  # noqa: E402
 import scenes  # noqa: E402
+
+FAMILY_NAMES = (*scenes.FAMILIES, *nonconvex_scenes.FAMILIES)
 
 
 def scene_data(family: str, seed: int, **size) -> dict:
@@ -223,6 +227,7 @@ def main() -> None:
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--csv", help="also write the per-run rows here")
     ap.add_argument("--families", help="comma-separated scene families (experiments/scenes.py)")
+    ap.add_argument("--runs", help="chosen scenes instead of --families: FAMILY:SEED,...")
     ap.add_argument(
         "--start-offset",
         type=int,
@@ -233,6 +238,16 @@ def main() -> None:
     ap.add_argument("--nonconvex", type=int, help="non-convex families: non-convex obstacles")
     ap.add_argument("--convex", type=int, help="non-convex families: convex obstacles")
     args = ap.parse_args()
+    if args.runs:
+        pairs = []
+        for item in args.runs.split(","):
+            fam, _, seed = item.partition(":")
+            if fam not in FAMILY_NAMES or not seed.lstrip("-").isdigit():
+                ap.error(f"--runs: {item!r} is not FAMILY:SEED with FAMILY one of {FAMILY_NAMES}")
+            pairs.append((fam, int(seed)))
+        args.families = ",".join(dict.fromkeys(f for f, _ in pairs))
+    else:
+        pairs = None
     if args.families:
         fams = args.families.split(",")
         overrides = {"sim.t_max": args.t_max, **parse_overrides(args.overrides)}
@@ -248,7 +263,8 @@ def main() -> None:
         }
         if size and not set(fams) <= set(nonconvex_scenes.FAMILIES):
             ap.error(f"--extent, --nonconvex and --convex apply to {nonconvex_scenes.FAMILIES}")
-        jobs = [(f, seed, overrides, args.start_offset, size) for f in fams for seed in seeds]
+        pairs = pairs or [(f, seed) for f in fams for seed in seeds]
+        jobs = [(f, seed, overrides, args.start_offset, size) for f, seed in pairs]
         with ProcessPoolExecutor(args.workers) as pool:
             df = pd.DataFrame(list(pool.map(family_run, jobs)))
         if args.csv:
