@@ -19,7 +19,7 @@ from hypothesis import strategies as st
 
 from des_swarm.clock import ticks
 from des_swarm.comm.messages import BOUNDARY, Message, decode_boundary, encode_boundary
-from des_swarm.config import ObstacleSpec, WorldConfig
+from des_swarm.config import ObstacleSpec, WorldConfig, polygon_defects
 from des_swarm.model.circumnavigation import TRACK, Circumnavigator, Params
 from des_swarm.model.recognition import (
     BoundaryStore,
@@ -241,9 +241,10 @@ def _outside_samples(world: World, p: np.ndarray) -> tuple[np.ndarray, np.ndarra
 def test_the_jump_test_never_flags_a_convex_obstacle(raw, seed):
     """The closest point of a convex set is non-expansive: no pair of samples ever jumps."""
     hull = _convex_hull(np.array(raw))
-    if len(hull) < 3 or _area(hull) < 1.0:
-        return  # degenerate: the world refuses it
-    world = _one_obstacle_world(ObstacleSpec("polygon", vertices=tuple(map(tuple, hull))))
+    vertices = tuple(map(tuple, hull))
+    if len(hull) < 3 or _area(hull) < 1.0 or polygon_defects(vertices):
+        return  # degenerate (e.g. two vertices 1e-300 m apart): the config refuses it
+    world = _one_obstacle_world(ObstacleSpec("polygon", vertices=vertices))
     rng = np.random.default_rng(seed)
     p, q = _outside_samples(world, rng.uniform(-25, 25, size=(200, 2)))
     path = np.cumsum(rng.normal(0, 0.3, size=(200, 2)), axis=0) + [0.0, 20.0]
