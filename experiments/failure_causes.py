@@ -191,7 +191,10 @@ def main() -> None:
     args = ap.parse_args()
     overrides = {"sim.t_max": args.t_max, **parse_overrides(args.overrides)}
     if args.runs:
-        pairs = [(f, int(s)) for f, s in (x.split(":") for x in args.runs.split(","))]
+        try:
+            pairs = nonconvex_scenes.parse_runs(args.runs)
+        except ValueError as e:
+            ap.error(str(e))
     elif args.families:
         seeds = range(args.first_seed, args.first_seed + args.seeds)
         pairs = [(f, s) for f in args.families.split(",") for s in seeds]

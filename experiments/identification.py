@@ -239,12 +239,10 @@ def main() -> None:
     ap.add_argument("--convex", type=int, help="non-convex families: convex obstacles")
     args = ap.parse_args()
     if args.runs:
-        pairs = []
-        for item in args.runs.split(","):
-            fam, _, seed = item.partition(":")
-            if fam not in FAMILY_NAMES or not seed.lstrip("-").isdigit():
-                ap.error(f"--runs: {item!r} is not FAMILY:SEED with FAMILY one of {FAMILY_NAMES}")
-            pairs.append((fam, int(seed)))
+        try:
+            pairs = nonconvex_scenes.parse_runs(args.runs, FAMILY_NAMES)
+        except ValueError as e:
+            ap.error(str(e))
         args.families = ",".join(dict.fromkeys(f for f, _ in pairs))
     else:
         pairs = None

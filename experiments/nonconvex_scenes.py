@@ -271,6 +271,17 @@ def scenario(family: str, seed: int, extent: float = 100.0, **kw: Any) -> dict[s
     }
 
 
+def parse_runs(text: str, families: tuple[str, ...] = FAMILIES) -> list[tuple[str, int]]:
+    """``"U:36,L:8"`` -> ``[("U", 36), ("L", 8)]``; ValueError naming the first bad item."""
+    pairs = []
+    for item in text.split(","):
+        fam, _, seed = item.partition(":")
+        if fam not in families or not seed.lstrip("-").isdigit():
+            raise ValueError(f"--runs: {item!r} is not FAMILY:SEED with FAMILY one of {families}")
+        pairs.append((fam, int(seed)))
+    return pairs
+
+
 def config(family: str, seed: int, extent: float = 100.0, **kw: Any) -> ds.Config:
     """The scene as a validated :class:`des_swarm.Config` (the rest at its defaults)."""
     return ds.config.from_dict(scenario(family, seed, extent, **kw))
