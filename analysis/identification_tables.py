@@ -30,6 +30,14 @@ import pandas as pd
 from des_swarm.study import stats
 
 MEASURES = {"completed": "strict", "completed_determinable": "determinable"}
+OPTIONAL = {"completed_closable": "closable"}
+"""Measures of newer CSVs (from 2026-12-21 on): pooled when every file has the column."""
+
+
+def measures(df: pd.DataFrame) -> dict[str, str]:
+    """The measures every run of ``df`` has: the two required, and the optional ones present."""
+    extra = {c: n for c, n in OPTIONAL.items() if c in df and df[c].notna().all()}
+    return {**MEASURES, **extra}
 
 
 def read(paths: list[Path]) -> pd.DataFrame:
@@ -50,7 +58,7 @@ def rates(df: pd.DataFrame, goal: float) -> pd.DataFrame:
     groups = [*df.groupby("family", sort=False), ("all", df)]
     for family, g in groups:
         row = {"family": family, "runs": len(g)}
-        for col, name in MEASURES.items():
+        for col, name in measures(df).items():
             k = int(g[col].sum())
             share, lo, hi = stats.wilson(k, len(g))
             row[f"{name}"] = f"{k}/{len(g)}"
@@ -71,10 +79,11 @@ def paired(base: pd.DataFrame, new: pd.DataFrame) -> pd.DataFrame:
     m = base.merge(new, on=keys, suffixes=("_base", "_new"), validate="one_to_one")
     if m.empty:
         raise SystemExit("the two files share no (family, seed): nothing to pair")
+    both = {c: n for c, n in measures(base).items() if c in measures(new)}
     rows = []
     for family, g in [*m.groupby("family", sort=False), ("all", m)]:
         row = {"family": family, "pairs": len(g)}
-        for col, name in MEASURES.items():
+        for col, name in both.items():
             a, b = g[f"{col}_base"].astype(bool), g[f"{col}_new"].astype(bool)
             up, down = g[~a & b], g[a & ~b]
             row[f"{name}_base"] = int(a.sum())

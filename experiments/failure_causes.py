@@ -13,21 +13,23 @@ the method):
 
 - ``sensable``: within r_s of a reachable point; a teammate could still have
   sensed them (exploration left them).
-- ``closable``: enclosed by the **measurable boundary**: every closest point of
-  the obstacle, within r_s, from a reachable position (a lattice of
-  ``--lattice`` points per cell side whose clearance is at least d_o), joined
-  as the agents join theirs (``recognition.enclosure_max_gap``), plus the
-  chord of every concave corner of the polygon whose two sides both hold
-  measurable points, joined between the measurable points nearest the
-  corner, when one reachable position has both and the corner within r_s
-  (the kite of ``des_swarm.model.enclosure.corner_chord``). Such cells a
-  team could fill with the method's own joins; leaving them is a miss of
-  the trajectories (no agent took the samples a corner's chord needs).
-- ``open``: neither. The measurable boundary has a gap there that this
-  adjacent-sides rule does not close. It is *not* a proof that no method
-  could: the agents' chords also join sides that are not adjacent (the
-  lines of two sides of a curved bay), and they close blobs that this rule
-  leaves open (seen: blob seed 1, 313 cells).
+- ``closable``: enclosed by the **measurable boundary**
+  (:mod:`des_swarm.model.measurable`): every closest point of the obstacle,
+  within r_s, from a reachable position (a lattice of ``--lattice`` points
+  per cell side whose clearance is at least d_o), joined as the agents join
+  theirs (``recognition.enclosure_max_gap``), plus the chord of every
+  concave corner of the polygon whose two sides both hold a measured foot,
+  joined between the feet nearest the corner, when one reachable position
+  has both and the corner within r_s (the kite of
+  ``des_swarm.model.enclosure.corner_chord``). Such cells a team could fill
+  with the method's own joins; leaving them is a miss of the trajectories
+  (no agent took the samples a corner's chord needs).
+- ``open``: neither: the ``unclosable inside`` of
+  :func:`des_swarm.model.measurable.unclosable_inside`. The measurable
+  boundary has a gap there that this adjacent-sides rule does not close. It
+  is *not* a proof that no method could: the agents' chords also join sides
+  that are not adjacent (the lines of two sides of a curved bay), and they
+  close blobs that this rule leaves open (seen: blob seed 1, 313 cells).
 
 One line per obstacle left; a benchmark-style diagnosis, not a test.
 """
@@ -39,102 +41,15 @@ import sys
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
-import numpy as np
-
 import des_swarm as ds
 from des_swarm.config import from_dict, parse_overrides
-from des_swarm.model.enclosure import proximity_cells, segment_cells, window_fill
-from des_swarm.model.polygons import signed_area
-from des_swarm.model.reachability import CHUNK, reachable_in, unsensable_in
-from des_swarm.model.world import WALL, World
+from des_swarm.model.measurable import measurable_closure, measurable_points, reachable_positions
+from des_swarm.model.reachability import unsensable_in
+from des_swarm.model.world import World
 
 HERE = Path(__file__).parent
 sys.path.insert(0, str(HERE))
 import nonconvex_scenes  # noqa: E402
-
-
-def reachable_positions(world: World, d_o: float, starts: np.ndarray, lattice: int) -> np.ndarray:
-    """Points (k, 2) of a lattice ``lattice`` x ``lattice`` per cell, clearance >= d_o.
-
-    Taken in and next to the reachable cells (``reachable_in`` from the
-    agents' start positions), so the region is the agents' and the lattice is
-    finer than the cells.
-    """
-    from scipy import ndimage
-
-    g = world.grid
-    near = ndimage.binary_dilation(reachable_in(world, d_o, starts))
-    off = (np.arange(lattice) + 0.5) / lattice - 0.5
-    ox, oy = np.meshgrid(off, off)
-    q = g.centres()[near.ravel()][:, None, :] + g.cell * np.column_stack([ox.ravel(), oy.ravel()])
-    q = q.reshape(-1, 2)
-    cl = np.concatenate([world.clearance(c) for c in np.array_split(q, max(1, len(q) // CHUNK))])
-    return q[cl >= d_o]
-
-
-def measurable_points(world: World, positions: np.ndarray, r_s: float) -> dict[int, np.ndarray]:
-    """Closest point of each obstacle from each position, where within ``r_s``."""
-    out: dict[int, list[np.ndarray]] = {k: [] for k in range(world.n_obstacles)}
-    for chunk in np.array_split(positions, max(1, len(positions) // 2048)):
-        c = world.contacts(chunk, cutoff=r_s)
-        for j, k in enumerate(world.ident):
-            if k != WALL:
-                out[int(k)].append(c.point[c.distance[:, j] < r_s, j])
-    return {k: np.concatenate(v) if v else np.zeros((0, 2)) for k, v in out.items()}
-
-
-def corner_chords(
-    vertices: np.ndarray, pts: np.ndarray, positions: np.ndarray, r_s: float
-) -> np.ndarray:
-    """Chords (m, 2, 2) of the concave corners whose two sides hold measurable points."""
-    v = np.asarray(vertices, dtype=float)
-    if signed_area(v) < 0:
-        v = v[::-1]  # counter-clockwise: a concave corner turns clockwise
-    chords = []
-    for i in range(len(v)):
-        a0, c, b1 = v[i - 1], v[i], v[(i + 1) % len(v)]
-        e1, e2 = c - a0, b1 - c
-        if e1[0] * e2[1] - e1[1] * e2[0] >= 0:
-            continue
-        ends = []
-        for p0, p1 in ((a0, c), (c, b1)):
-            d = p1 - p0
-            t = ((pts - p0) @ d) / (d @ d)
-            perp = np.abs((pts - p0) @ np.array([-d[1], d[0]])) / np.hypot(*d)
-            on = pts[(t >= -1e-9) & (t <= 1 + 1e-9) & (perp < 1e-6)]
-            if len(on):
-                ends.append(on[np.argmin(np.hypot(*(on - c).T))])
-        if len(ends) < 2:
-            continue
-        a, b = ends
-        kite = (np.hypot(*(positions - a).T) < r_s) & (np.hypot(*(positions - b).T) < r_s)
-        if (kite & (np.hypot(*(positions - c).T) < r_s)).any():
-            chords.append((a, b))
-    return np.array(chords, dtype=float).reshape(-1, 2, 2)
-
-
-def measurable_closure(
-    world: World, k: int, positions: np.ndarray, points: np.ndarray, max_gap: float, r_s: float
-) -> tuple[np.ndarray, int]:
-    """Cells the measurable boundary of obstacle ``k`` encloses (grid mask), and its chords.
-
-    The boundary is ``points`` (:func:`measurable_points`) joined up to
-    ``max_gap`` as the agents join theirs, plus :func:`corner_chords` for a polygon.
-    """
-    g = world.grid
-    if len(points) < 3:
-        return np.zeros(g.shape, dtype=bool), 0
-    barrier = proximity_cells(points, g, max_gap)
-    ob = world.cfg.obstacles[k]
-    n_chords = 0
-    if ob.kind == "polygon":
-        ch = corner_chords(ob.vertices, points, positions, r_s)
-        n_chords = len(ch)
-        barrier |= segment_cells(points[:0], ch[:, 0], ch[:, 1], g)
-    rr, cc = g.cell_of(points)
-    rows = slice(max(int(rr.min()) - 2, 0), min(int(rr.max()) + 3, g.ny))
-    cols = slice(max(int(cc.min()) - 2, 0), min(int(cc.max()) + 3, g.nx))
-    return window_fill(np.zeros(g.shape, dtype=np.int8), barrier, rows, cols), n_chords
 
 
 def diagnose(job: tuple[str, int, dict, int]) -> list[dict]:

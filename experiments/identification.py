@@ -21,7 +21,11 @@ unreachable free cells; known_nonconvex is the share of the non-convex insides k
 also sets aside the undeterminable inside cells (obstacle cells no agent can sense
 that share an unsensed region with unreachable free ones: the walls of a deep notch
 narrower than 2 d_o, which nothing sensed locates; des_swarm.model.reachability),
-with its own median and max time. The failed runs are listed with what was left unknown.
+with its own median and max time. Completion_closable sets aside, on top, the
+unclosable inside cells (obstacle cells no agent can sense that the measurable
+boundary, every closest point from a reachable position joined by the method's
+rules, does not enclose: des_swarm.model.measurable, a bound rather than a proof),
+with its median time. The failed runs are listed with what was left unknown.
 
 Default scenarios: experiments/paper.toml and experiments/scenarios/*.toml. Prints one
 row per scenario and obstacle: kind, how many seeds recognised it, median time of the
@@ -100,6 +104,11 @@ def family_run(job: tuple[str, int, dict, int, dict]) -> dict:
     # undeterminable cell known too (sensed from closer than d_o) counts as well, so
     # this can come before every determinable cell is known: a lower bound.
     hit_det = ts.loc[ts["coverage"] >= 1.0 - (unreachable + undeterminable) / team.size - 1e-9, "t"]
+    # The same for the closable cells (also without the unclosable inside; a lower bound).
+    unclosable = s["unclosable_inside_cells"]
+    done_cl = s["closable_coverage"] >= 1.0
+    excused = unreachable + max(undeterminable, unclosable)
+    hit_cl = ts.loc[ts["coverage"] >= 1.0 - excused / team.size - 1e-9, "t"]
     which = r.config.world.obstacles
     shape_convex = [ob.kind == "circle" or _convex(ob.vertices) for ob in which]
     recalls = [s[f"obstacle_{k}_recall"] for k in range(len(which))]
@@ -125,8 +134,11 @@ def family_run(job: tuple[str, int, dict, int, dict]) -> dict:
         "time_to_100": float(hit.iloc[0]) if done and len(hit) else None,
         "completed_determinable": done_det,
         "time_to_determinable": float(hit_det.iloc[0]) if done_det and len(hit_det) else None,
+        "completed_closable": done_cl,
+        "time_to_closable": float(hit_cl.iloc[0]) if done_cl and len(hit_cl) else None,
         "unreachable_free": unreachable,
         "undeterminable_inside": undeterminable,
+        "unclosable_inside": unclosable,
         # Unknown cells that are neither unreachable free nor undeterminable.
         "left_determinable": round(
             (1.0 - s["determinable_coverage"]) * (team.size - unreachable - undeterminable)
@@ -182,6 +194,10 @@ def families_table(df: pd.DataFrame) -> pd.DataFrame:
             "median_time_determinable_s": g["time_to_determinable"].median(),
             "max_time_determinable_s": g["time_to_determinable"].max(),
             "undeterminable_inside_mean": g["undeterminable_inside"].mean(),
+            "completion_closable": g["completed_closable"].apply(lambda x: f"{x.sum()}/{len(x)}"),
+            "completion_closable_ci95": g["completed_closable"].apply(_ci95),
+            "median_time_closable_s": g["time_to_closable"].median(),
+            "unclosable_inside_mean": g["unclosable_inside"].mean(),
             "wall_s_mean": g["wall_time"].mean(),
         }
     )
@@ -274,6 +290,7 @@ def main() -> None:
                 print("\nnot completed:")
                 cols = ["family", "seed", "coverage", "unknown_free", "unknown_inside"]
                 cols += ["unreachable_free", "undeterminable_inside", "left_determinable"]
+                cols += ["unclosable_inside", "completed_closable"]
                 print(failed[cols + ["obstacles_left"]].to_string(index=False))
         return
     paths = args.scenarios or [str(HERE / "paper.toml")] + sorted(

@@ -28,6 +28,7 @@ from ..comm.radio import Channel, MessageRecord
 from ..config import Config, as_seed
 from ..model import kernels
 from ..model.control import Gains, control_input
+from ..model.measurable import unclosable_inside
 from ..model.reachability import undeterminable_inside, unsensable_in
 from ..model.sensing import Sensors
 from ..model.world import World
@@ -377,6 +378,12 @@ class Simulation:
         ``determinable_coverage``: share of the cells neither unreachable free
         nor undeterminable that the team knows, which reaches 1 when it
         identified everything an oracle-free method can.
+        ``unclosable_inside_cells``: inside cells of non-convex polygons that no
+        agent can sense and that the measurable boundary (every closest point a
+        reachable position gives, with the method's joins) does not enclose
+        (:mod:`des_swarm.model.measurable`: a bound, not a proof);
+        ``closable_coverage``: share of the determinable cells outside them
+        that the team knows.
 
         ``fill_precision``: share of the cells filled by recognition whose centre
         lies inside an obstacle (1.0 means no fill ever marked a free cell);
@@ -396,6 +403,11 @@ class Simulation:
         undeterminable = undeterminable_inside(self.world.truth, unsensed)
         others = ~unreachable
         determinable = others & ~undeterminable
+        unclosable = unclosable_inside(
+            self.world, cfg.control.d_o, cfg.sensing.r_s, starts,
+            cfg.recognition.enclosure_max_gap, unsensed=unsensed,
+        )  # fmt: skip
+        closable = determinable & ~unclosable
         out: dict[str, Any] = {
             "unreachable_free_cells": int(unreachable.sum()),
             "reachable_coverage": float((team[others] != 0).mean()) if others.any() else 1.0,
@@ -403,6 +415,8 @@ class Simulation:
             "determinable_coverage": (
                 float((team[determinable] != 0).mean()) if determinable.any() else 1.0
             ),
+            "unclosable_inside_cells": int(unclosable.sum()),
+            "closable_coverage": float((team[closable] != 0).mean()) if closable.any() else 1.0,
             "fill_cells": int(filled.sum()),
             "fill_precision": float((which[filled] >= 0).mean()) if filled.any() else None,
             "fill_false_cells": int((which[filled] < 0).sum()),
