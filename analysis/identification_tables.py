@@ -44,7 +44,10 @@ def read(paths: list[Path]) -> pd.DataFrame:
     """The runs of every file, with the file they came from."""
     frames = []
     for path in paths:
-        df = pd.read_csv(path)
+        try:
+            df = pd.read_csv(path)
+        except (OSError, pd.errors.ParserError, pd.errors.EmptyDataError) as e:
+            raise SystemExit(f"{path}: cannot be read as a CSV ({type(e).__name__}: {e})") from None
         missing = {"family", "seed", *MEASURES} - set(df.columns)
         if missing:
             raise SystemExit(f"{path}: not an identification CSV (no column {sorted(missing)})")
@@ -79,11 +82,11 @@ def paired(base: pd.DataFrame, new: pd.DataFrame) -> pd.DataFrame:
     m = base.merge(new, on=keys, suffixes=("_base", "_new"), validate="one_to_one")
     if m.empty:
         raise SystemExit("the two files share no (family, seed): nothing to pair")
-    both = {c: n for c, n in measures(base).items() if c in measures(new)}
+    shared = {c: n for c, n in measures(base).items() if c in measures(new)}
     rows = []
     for family, g in [*m.groupby("family", sort=False), ("all", m)]:
         row = {"family": family, "pairs": len(g)}
-        for col, name in both.items():
+        for col, name in shared.items():
             a, b = g[f"{col}_base"].astype(bool), g[f"{col}_new"].astype(bool)
             up, down = g[~a & b], g[a & ~b]
             row[f"{name}_base"] = int(a.sum())

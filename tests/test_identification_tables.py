@@ -87,6 +87,8 @@ def test_paired_times_compare_the_pairs_complete_under_both(repo_root):
         (["rates", "x.csv", "--goal", "1.5"], "--goal = 1.5"),
         (["paired", "a.csv", "other.csv"], "no (family, seed)"),
         (["rates", "bad.csv"], "not an identification CSV"),
+        (["rates", "missing.csv"], "missing.csv: cannot be read as a CSV"),
+        (["paired", "a.csv", "empty.csv"], "empty.csv: cannot be read as a CSV"),
     ],
 )
 def test_bad_input_is_one_clear_line_and_exit_status_not_zero(tmp_path, repo_root, args, message):
@@ -94,6 +96,21 @@ def test_bad_input_is_one_clear_line_and_exit_status_not_zero(tmp_path, repo_roo
     _rows("L", [True, True]).to_csv(tmp_path / "a.csv", index=False)
     _rows("U", [True]).to_csv(tmp_path / "other.csv", index=False)
     pd.DataFrame({"family": ["L"], "seed": [0]}).to_csv(tmp_path / "bad.csv", index=False)
+    (tmp_path / "empty.csv").write_text("")
     out = _run(repo_root, *[tmp_path / a if a.endswith(".csv") else a for a in args])
     assert out.returncode != 0
     assert message in out.stderr and "Traceback" not in out.stderr
+
+
+def test_closable_completion_is_pooled_only_when_every_file_has_it(tmp_path, repo_root):
+    new, old = tmp_path / "new.csv", tmp_path / "old.csv"
+    _rows("L", [False] * 4).assign(completed_closable=[True, True, True, False]).to_csv(
+        new, index=False
+    )
+    _rows("L", [False] * 4).to_csv(old, index=False)
+    out = _run(repo_root, "rates", new)
+    assert out.returncode == 0, out.stderr
+    assert "closable" in out.stdout.splitlines()[0] and "3/4" in out.stdout
+    out = _run(repo_root, "rates", new, old)  # an older file without the column
+    assert out.returncode == 0, out.stderr
+    assert "closable" not in out.stdout
