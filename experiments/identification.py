@@ -107,7 +107,7 @@ def family_run(job: tuple[str, int, dict, int, dict]) -> dict:
     # The same for the closable cells (also without the unclosable inside; a lower bound).
     unclosable = s["unclosable_inside_cells"]
     done_cl = s["closable_coverage"] >= 1.0
-    excused = unreachable + max(undeterminable, unclosable)
+    excused = unreachable + undeterminable + unclosable  # disjoint counts
     hit_cl = ts.loc[ts["coverage"] >= 1.0 - excused / team.size - 1e-9, "t"]
     which = r.config.world.obstacles
     shape_convex = [ob.kind == "circle" or _convex(ob.vertices) for ob in which]

@@ -378,7 +378,8 @@ class Simulation:
         ``determinable_coverage``: share of the cells neither unreachable free
         nor undeterminable that the team knows, which reaches 1 when it
         identified everything an oracle-free method can.
-        ``unclosable_inside_cells``: inside cells of non-convex polygons that no
+        ``unclosable_inside_cells``: the other inside cells (not undeterminable;
+        the three counts are disjoint) of non-convex polygons that no
         agent can sense and that the measurable boundary (every closest point a
         reachable position gives, with the method's joins) does not enclose
         (:mod:`des_swarm.model.measurable`: a bound, not a proof);
@@ -406,7 +407,7 @@ class Simulation:
         unclosable = unclosable_inside(
             self.world, cfg.control.d_o, cfg.sensing.r_s, starts,
             cfg.recognition.enclosure_max_gap, unsensed=unsensed,
-        )  # fmt: skip
+        ) & ~undeterminable  # fmt: skip
         closable = determinable & ~unclosable
         out: dict[str, Any] = {
             "unreachable_free_cells": int(unreachable.sum()),
