@@ -38,7 +38,8 @@ def _deliver(agent, env, channel, points, sender=1):
 
 
 def test_received_boundary_points_fill_the_hull_and_are_sent_on_once():
-    agent, env, _, channel = lone_agent()
+    # 'broadcast' relays to whoever is in range; 'delta' only to neighbours heard (none here).
+    agent, env, _, channel = lone_agent(**{"recognition.boundary_policy": "broadcast"})
     env.run(until=ticks(0.05))
     _deliver(agent, env, channel, SQUARE)
     env.run(until=env.now + ticks(2.0))

@@ -276,7 +276,10 @@ SQUARE_OUTLINE = np.array(
 
 def test_a_not_convex_flag_on_received_points_blocks_the_hull_fill_and_is_passed_on():
     # The hull fill alone: the enclosure fill (below) fills a closed outline of any shape.
-    agent, env, _, channel = lone_agent(**{"recognition.enclosure_fill": False})
+    # 'broadcast': the flag is passed on to whoever is in range (no neighbour heard here).
+    agent, env, _, channel = lone_agent(
+        **{"recognition.enclosure_fill": False, "recognition.boundary_policy": "broadcast"}
+    )
     env.run(until=ticks(0.05))
     for payload in encode_boundary(0, SQUARE_OUTLINE, float("inf"), not_convex=True):
         channel.inboxes[0].put(Message(BOUNDARY, 1, 0, payload, len(payload), env.now))
