@@ -546,11 +546,11 @@ class RecognitionConfig(_Section):
         1.0, "period (s) of boundary messages and of the hull and arc fills"
     )
     boundary_policy: str = _f(
-        "delta",
-        "share_boundary: 'delta': each neighbour heard within recalc.neighbour_timeout gets "
-        "the points, chords and mouths it is not known to have, as map merges (one who was out "
-        "of range catches up); 'broadcast': each goes out once, to whoever is in range then "
-        "(the default before stop 29)",
+        "broadcast",
+        "share_boundary: 'broadcast': each point, chord and mouth goes out once, to whoever "
+        "is in range then; 'delta': each neighbour heard within recalc.neighbour_timeout gets "
+        "those it is not known to have, as map merges (one who was out of range catches up; "
+        "more identified, more bytes in a large team: docs/design.md)",
         lambda x: x in ("broadcast", "delta"),
         "'broadcast' or 'delta'",
     )

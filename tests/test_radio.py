@@ -117,9 +117,8 @@ def test_the_log_switch_changes_only_the_log():
     assert keep == {k: v for k, v in b.summary.items() if k != "wall_time"}
     ma, mb = ds.messages_frame(a), ds.messages_frame(b)
     assert (ma.reason == OUT_OF_RANGE).sum() == a.summary["messages_out_of_range"] > 0
-    # beacons and shapes are broadcasts; map deltas and, with recognition.boundary_policy =
-    # 'delta' (the default), boundary messages are addressed to one neighbour each
-    far_broadcasts = ((ma.reason == OUT_OF_RANGE) & ~ma.kind.isin(["map", "boundary"])).sum()
+    # every kind but map deltas is a broadcast (beacons, boundary points, shapes)
+    far_broadcasts = ((ma.reason == OUT_OF_RANGE) & (ma.kind != "map")).sum()
     assert far_broadcasts > 0 and len(mb) == len(ma) - far_broadcasts
     assert (mb[mb.reason == OUT_OF_RANGE].kind != "beacon").all()  # addressed: still logged
 
