@@ -79,7 +79,7 @@ def test_a_deep_corner_and_a_convex_block_leave_nothing_unclosable():
     starts = np.array([[-40.0, -40.0]])
     assert not ms.unclosable_inside(world(L_SHAPE), D_O, R_S, starts, GAP).any()
     square = [(-15, -15), (15, -15), (15, 15), (-15, 15)]
-    assert ms.nonconvex(world(square)) == []
+    assert world(square).nonconvex_obstacles == []
     assert not ms.unclosable_inside(world(square), D_O, R_S, starts, GAP).any()
 
 

@@ -1,7 +1,7 @@
 """The measurable boundary: what an ideal team could measure of an obstacle, and close.
 
-A metric from the ground truth (docs/design.md, "What no measurement
-closes"), never part of the method. The range sensor gives the closest point
+A metric from the ground truth (docs/design.md, "Unclosable inside"),
+never part of the method. The range sensor gives the closest point
 of each obstacle within r_s (eq. 8), and an agent's centre keeps about d_o
 from every obstacle (eq. 10). So the **measurable boundary** of an obstacle
 is the set of its closest points, within r_s, from every position of
@@ -39,8 +39,8 @@ import numpy as np
 from scipy import ndimage
 
 from .enclosure import proximity_cells, segment_cells, window_fill
-from .polygons import is_convex, signed_area
-from .reachability import CHUNK, reachable_in, unsensable_in
+from .polygons import signed_area
+from .reachability import CHUNK, reachable_in, unsensable_from
 from .world import WALL, World
 
 
@@ -50,16 +50,18 @@ def reachable_positions(
     starts: np.ndarray,
     lattice: int = 2,
     near: np.ndarray | None = None,
+    reach: np.ndarray | None = None,
 ) -> np.ndarray:
     """Points (k, 2) of a ``lattice`` x ``lattice`` lattice per cell, clearance >= d_o.
 
     Taken in and next to the cells an agent can reach from ``starts``
     (:func:`des_swarm.model.reachability.reachable_in`), and only in the cells
     of ``near`` (bool, grid shape) when given: the region is the agents' and
-    the lattice finer than the cells.
+    the lattice finer than the cells. ``reach``: those reachable cells, if
+    already computed.
     """
     g = world.grid
-    cells = ndimage.binary_dilation(reachable_in(world, d_o, starts))
+    cells = ndimage.binary_dilation(reachable_in(world, d_o, starts) if reach is None else reach)
     if near is not None:
         cells &= near
     off = (np.arange(lattice) + 0.5) / lattice - 0.5
@@ -151,18 +153,6 @@ def measurable_closure(
     return window_fill(np.zeros(g.shape, dtype=np.int8), barrier, rows, cols), n_chords
 
 
-def nonconvex(world: World) -> list[int]:
-    """The obstacles (indices) that are non-convex polygons."""
-    out = []
-    for k, ob in enumerate(world.cfg.obstacles):
-        if ob.kind != "polygon":
-            continue
-        v = np.asarray(ob.vertices, dtype=float)
-        if not is_convex(v if signed_area(v) > 0 else v[::-1]):
-            out.append(k)
-    return out
-
-
 def unclosable_inside(
     world: World,
     d_o: float,
@@ -170,7 +160,7 @@ def unclosable_inside(
     starts: np.ndarray,
     max_gap: float,
     lattice: int = 2,
-    unsensed: np.ndarray | None = None,
+    reach: np.ndarray | None = None,
 ) -> np.ndarray:
     """Inside cells of non-convex polygons that no agent senses and no measurement closes.
 
@@ -181,8 +171,9 @@ def unclosable_inside(
         starts: Agents' start positions (k, 2) in m.
         max_gap: The longest join of pooled points (``recognition.enclosure_max_gap``).
         lattice: Reachable positions per cell side.
-        unsensed: :func:`des_swarm.model.reachability.unsensable_in` of the same
-            world, d_o, r_s and starts, if already computed.
+        reach: :func:`des_swarm.model.reachability.reachable_in` of the same
+            world, d_o and starts, if already computed (its exact clearances
+            are the costly part).
 
     Returns:
         Bool mask, grid shape: cells of a non-convex obstacle, farther than r_s
@@ -191,17 +182,19 @@ def unclosable_inside(
     """
     g = world.grid
     out = np.zeros(g.shape, dtype=bool)
-    ks = nonconvex(world)
+    ks = world.nonconvex_obstacles
     if not ks:
         return out
+    if reach is None:
+        reach = reachable_in(world, d_o, starts)
     owner = world.obstacle_cells()
-    deep = unsensable_in(world, d_o, r_s, starts) if unsensed is None else unsensed
+    deep = unsensable_from(reach, g.cell, r_s)
     ks = [k for k in ks if (deep & (owner == k)).any()]
     if not ks:
         return out
     # Positions that can measure these obstacles: within r_s (and a cell) of their cells.
     near = ndimage.distance_transform_edt(~np.isin(owner, ks), sampling=g.cell) <= r_s + g.cell
-    positions = reachable_positions(world, d_o, starts, lattice, near)
+    positions = reachable_positions(world, d_o, starts, lattice, near, reach)
     measured = measurable_points(world, positions, r_s)
     for k in ks:
         closed, _ = measurable_closure(world, k, positions, measured[k], max_gap, r_s)

@@ -229,6 +229,11 @@ class World:
         xx, yy = np.meshgrid(self.grid.xc, self.grid.yc)
         return np.where(self.inside(xx, yy) >= 0, -1, 1).astype(np.int8)
 
+    @property
+    def nonconvex_obstacles(self) -> list[int]:
+        """Indices (into ``cfg.obstacles``) of the polygons that are not convex."""
+        return [int(k) for k in self._poly_ids[~self.convex]]
+
     def obstacle_cells(self) -> np.ndarray:
         """Obstacle index of every cell (grid shape), -1 for free cells."""
         xx, yy = np.meshgrid(self.grid.xc, self.grid.yc)

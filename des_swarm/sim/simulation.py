@@ -29,7 +29,7 @@ from ..config import Config, as_seed
 from ..model import kernels
 from ..model.control import Gains, control_input
 from ..model.measurable import unclosable_inside
-from ..model.reachability import undeterminable_inside, unsensable_in
+from ..model.reachability import reachable_in, undeterminable_inside, unsensable_from
 from ..model.sensing import Sensors
 from ..model.world import World
 from .agent import Agent, EventRecord, TargetRecord
@@ -399,14 +399,15 @@ class Simulation:
         cfg = self.cfg
         track = self.recorder.track_p
         starts = np.asarray(track[0]).reshape(-1, 2) if track else self.state.p
-        unsensed = unsensable_in(self.world, cfg.control.d_o, cfg.sensing.r_s, starts)
+        reach = reachable_in(self.world, cfg.control.d_o, starts)  # once, for both counts
+        unsensed = unsensable_from(reach, self.world.grid.cell, cfg.sensing.r_s)
         unreachable = unsensed & (self.world.truth == 1)
         undeterminable = undeterminable_inside(self.world.truth, unsensed)
         others = ~unreachable
         determinable = others & ~undeterminable
         unclosable = unclosable_inside(
             self.world, cfg.control.d_o, cfg.sensing.r_s, starts,
-            cfg.recognition.enclosure_max_gap, unsensed=unsensed,
+            cfg.recognition.enclosure_max_gap, reach=reach,
         ) & ~undeterminable  # fmt: skip
         closable = determinable & ~unclosable
         out: dict[str, Any] = {
