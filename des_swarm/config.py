@@ -550,9 +550,11 @@ class RecognitionConfig(_Section):
         "share_boundary: 'broadcast': each point, chord and mouth goes out once, to whoever "
         "is in range then; 'delta': each neighbour heard within recalc.neighbour_timeout gets "
         "those it is not known to have, as map merges (one who was out of range catches up; "
-        "more identified, more bytes in a large team: docs/design.md)",
-        lambda x: x in ("broadcast", "delta"),
-        "'broadcast' or 'delta'",
+        "more identified, more bytes in a large team: docs/design.md); 'catch_up': the "
+        "broadcast, and a neighbour heard again after a silence (or first heard) gets what "
+        "it missed",
+        lambda x: x in ("broadcast", "delta", "catch_up"),
+        "'broadcast', 'delta' or 'catch_up'",
     )
 
 

@@ -395,14 +395,15 @@ def _lattice_keys(points: np.ndarray, spacing: float) -> set[tuple[int, int]]:
     return {(math.floor(x / spacing), math.floor(y / spacing)) for x, y in points}
 
 
-@pytest.mark.parametrize("policy", ["delta", "broadcast"])
+@pytest.mark.parametrize("policy", ["delta", "catch_up", "broadcast"])
 def test_with_delta_boundary_exchange_a_teammate_gets_what_was_sensed_while_cut_off(policy):
     """A blackout over the first 20 s: every boundary message of that time is lost.
 
     With ``recognition.boundary_policy = 'delta'`` each agent sends a neighbour
-    it hears again what that neighbour lacks, so by 24 s every agent holds
-    every point any teammate held at 21 s; with 'broadcast' (each point once)
-    the points sensed in the blackout never reach the others.
+    it hears again what that neighbour lacks, and with 'catch_up' one it hears
+    again after a silence, so by 24 s every agent holds every point any
+    teammate held at 21 s; with 'broadcast' (each point once) the points
+    sensed in the blackout never reach the others.
     """
     import des_swarm as ds
 
@@ -430,4 +431,4 @@ def test_with_delta_boundary_exchange_a_teammate_gets_what_was_sensed_while_cut_
         for h in held:
             for k, keys in h.items():
                 missing += len(keys - _lattice_keys(a.boundary.points(k), spacing))
-    assert (missing == 0) == (policy == "delta")
+    assert (missing == 0) == (policy != "broadcast")

@@ -268,6 +268,13 @@ class Agent:
         self._delta_boundary = rc.boundary_policy == "delta"
         self._cursors: dict[int, tuple[dict, dict, dict]] = {}
         self._told_concave: dict[int, set[int]] = {}
+        # 'catch_up': the broadcast cursors after each recent broadcast, with its time;
+        # the peers taken to hold every broadcast so far; and for each peer out of
+        # contact, its cursors as of the last broadcast before it was last heard.
+        self._catch_up = rc.boundary_policy == "catch_up"
+        self._sent_at: list[tuple[int, tuple[dict, dict, dict]]] = [(-1, ({}, {}, {}))]
+        self._in_step: set[int] = set()
+        self._lagging: dict[int, tuple[dict, dict, dict]] = {}
         # Boundary version at which each test last looked at an obstacle's pooled points.
         self._convex_checked: dict[int, int] = {}
         self._sides_checked: dict[int, int] = {}
@@ -1132,13 +1139,20 @@ class Agent:
         ``'delta'``: as :meth:`map_exchange`, each neighbour heard within
         ``recalc.neighbour_timeout`` gets the items past its cursor in the
         stores' outboxes, so one who comes back into range catches up.
+        ``'catch_up'``: the broadcast, and a neighbour heard again after a
+        silence (or for the first time) gets as one unicast what it missed
+        (:meth:`_catch_up_peers`).
         """
         period = ticks(self.cfg.recognition.boundary_period)
         delta = self._delta_boundary
         timeout = ticks(self.cfg.recalc.neighbour_timeout)
         yield until_next(self.env, period, SEND)
         while True:
-            if delta:
+            if self._catch_up:
+                self._catch_up_peers(timeout)
+                self._send_boundary(self._broadcast, self._concave_news, None)
+                self._sent_at.append((self.env.now, tuple(dict(c) for c in self._broadcast)))
+            elif delta:
                 now = self.env.now
                 for j in sorted(self._heard):
                     if now - self._heard[j] <= timeout:
@@ -1149,6 +1163,34 @@ class Agent:
             else:
                 self._send_boundary(self._broadcast, self._concave_news, None)
             yield until_next(self.env, period, SEND)
+
+    def _catch_up_peers(self, timeout: int) -> None:
+        """Send each neighbour back in contact what went out while it was not ('catch_up').
+
+        A peer heard within ``timeout`` is taken to receive each broadcast. One
+        that falls silent is taken to hold the broadcasts sent up to when it
+        was last heard (its cursors are kept from then); when it is heard
+        again, or heard for the first time, it gets one unicast of every item
+        past those cursors, with the not-convex bit of every obstacle shown
+        not convex. A lost copy is not resent, as with ``'broadcast'``.
+        """
+        now = self.env.now
+        for j in sorted(self._heard):
+            heard = self._heard[j]
+            if now - heard <= timeout:
+                if j not in self._in_step:
+                    lag = self._lagging.pop(j, None) or ({}, {}, {})  # new: everything
+                    self._send_boundary(tuple(dict(c) for c in lag), set(self._concave), j)
+                    self._in_step.add(j)
+            elif j in self._in_step:
+                self._in_step.discard(j)
+                self._lagging[j] = next(
+                    (c for t, c in reversed(self._sent_at) if t <= heard), ({}, {}, {})
+                )
+        # A peer falls out of step at most ``timeout`` + a period after it was last heard.
+        horizon = now - timeout - 2 * ticks(self.cfg.recognition.boundary_period)
+        while len(self._sent_at) > 1 and self._sent_at[1][0] <= horizon:
+            del self._sent_at[0]
 
     def _peer_cursors(self, j: int) -> tuple[dict, dict, dict]:
         """Peer j's cursors into the boundary, chord and mouth outboxes ('delta')."""
