@@ -15,7 +15,14 @@ import pytest
 
 import des_swarm as ds
 from des_swarm.clock import ticks
-from des_swarm.comm.messages import BOUNDARY, Message, decode_boundary, encode_boundary
+from des_swarm.comm.messages import (
+    BEACON,
+    BOUNDARY,
+    Message,
+    decode_boundary,
+    encode_beacon,
+    encode_boundary,
+)
 from des_swarm.config import from_dict
 from des_swarm.model.infomap import IDENTIFIED, OCCUPIED, UNIDENTIFIED
 
@@ -56,6 +63,48 @@ def test_received_boundary_points_fill_the_hull_and_are_sent_on_once():
     _deliver(agent, env, channel, SQUARE, sender=2)  # heard again: nothing new to send
     env.run(until=env.now + ticks(2.0))
     assert len([1 for _, kind, _, _ in channel.radios[0].sent if kind == BOUNDARY]) == len(sent)
+
+
+def test_catch_up_sends_a_neighbour_back_from_a_silence_only_what_it_missed():
+    """'catch_up': one broadcast for those in contact; a unicast on first contact and on return.
+
+    Peer 1 beacons from 0 to 3 s and from 6 s on; half A of a square arrives
+    (from peer 2) at once, half B (from peer 3) at 4 s, while 1 is silent.
+    1 gets one unicast at its first contact and one on its return, that of
+    exactly B; A and B are each broadcast once. 'delta' would send 1 its own
+    copy of A and B each while in contact, 'broadcast' never B.
+    """
+    agent, env, _, channel = lone_agent(**{"recognition.boundary_policy": "catch_up"})
+    half_a, half_b = SQUARE[: len(SQUARE) // 2], SQUARE[len(SQUARE) // 2 :]
+
+    def peer_1():
+        for t in [*np.arange(0.05, 3.0, 0.1), *np.arange(6.05, 8.0, 0.1)]:
+            yield env.timeout(max(ticks(t) - env.now, 0))
+            beacon = encode_beacon(t, np.zeros(2), np.zeros(2))
+            channel.inboxes[0].put(Message(BEACON, 1, 0, beacon, len(beacon), env.now))
+
+    env.process(peer_1())
+    env.run(until=ticks(0.05))
+    _deliver(agent, env, channel, half_a, sender=2)
+    env.run(until=ticks(4.05))
+    _deliver(agent, env, channel, half_b, sender=3)
+    env.run(until=ticks(8.0))
+    spacing = agent.cfg.recognition.boundary_spacing
+
+    def lattice(points):
+        return {(int(np.floor(x / spacing)), int(np.floor(y / spacing))) for x, y in points}
+
+    def carried(payloads):
+        return [key for p in payloads for key in lattice(decode_boundary(p)[1])]
+
+    sent = [(t, p, dest) for t, kind, p, dest in channel.radios[0].sent if kind == BOUNDARY]
+    to_1 = sorted({t for t, _, dest in sent if dest == 1})
+    assert [round(t / ticks(1.0)) for t in to_1] == [1, 7]
+    first, back = ([p for t, p, d in sent if d == 1 and t == when] for when in to_1)
+    assert set(carried(first)) == lattice(half_a)
+    assert set(carried(back)) == lattice(half_b) - lattice(half_a)  # the corner came with A
+    broadcast = carried(p for _, p, d in sent if d is None)
+    assert sorted(broadcast) == sorted(lattice(SQUARE))  # each point broadcast once
 
 
 def test_without_the_switches_received_points_fill_nothing():
