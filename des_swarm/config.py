@@ -518,6 +518,14 @@ class RecognitionConfig(_Section):
         "from both sides, closer than d_tan), and the chord counts once the pocket is "
         "identified; false: only at the jump",
     )
+    pocket_margin: float = _f(
+        1.0,
+        "enclosure_fill: cells within this distance (m) of a corner chord's pocket (the "
+        "triangle of the chord and the two sides' lines' corner) are not filled either: a "
+        "side may bend away from the free space beyond its last foot; 0 = the triangle",
+        lambda x: x >= 0,
+        "a distance >= 0 m",
+    )
     chord_one_foot: bool = _f(
         True,
         "enclosure_fill: a concave-corner jump gives a chord when each side shows one foot of "
@@ -1283,6 +1291,7 @@ EXTENSIONS_OFF: dict[str, Any] = {
     "recognition.chord_pocket_known": False,
     "recognition.corner_views": False,
     "recognition.chord_one_foot": False,
+    "recognition.pocket_margin": 0.0,
     "recognition.edge_max_gap": math.inf,
     "recalc.progress_timeout": 0,
     "recalc.stuck_window": 0,

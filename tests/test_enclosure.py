@@ -575,3 +575,64 @@ def test_chord_store_keeps_each_chord_once_and_hands_on_the_new_ones():
     assert store.take_fresh() == {}
     assert store.add(3, tri + 1.0, relay=False) == 1 and store.take_fresh() == {}
     assert store.chords(3).shape == (2, 3, 2) and store.version[3] == 2
+
+
+@pytest.mark.parametrize("bend", [0.3, 0.6, 0.8])
+@pytest.mark.parametrize("reach", [2.0, 4.0, 6.0])
+def test_a_pocket_margin_keeps_the_fill_off_a_corner_whose_sides_bend_away(bend, reach):
+    """The chord's corner is where the sides' lines meet; the true corner lies beyond it.
+
+    An L-like obstacle whose two sides run straight to ``reach`` m from the
+    lines' corner C = (0, 0) and then bend away from the free wedge to a
+    vertex (bend, -bend) inside the lines, as a blob's or a polygon's next
+    edges do. The chord joins the feet 7.1 m from C, as a straight corner
+    gives it. With ``recognition.pocket_margin`` = 1 m no fill takes a free
+    cell; with 0 (the triangle alone) the free cells past C are filled
+    whenever a cell centre lies there.
+    """
+    verts = ((-15.0, 0.0), (-15.0, -15.0), (15.0, -15.0), (15.0, 15.0), (0.0, 15.0),
+             (0.0, reach), (bend, -bend), (-reach, 0.0))  # fmt: skip
+    w = world_of(verts)
+    g = w.grid
+    a, b, c = np.array([-7.1, 0.0]), np.array([0.0, 7.1]), np.array([0.0, 0.0])
+    outline = np.array([(-7.1, 0.0), (-15.0, 0.0), (-15.0, -15.0), (15.0, -15.0), (15.0, 15.0),
+                        (0.0, 15.0), (0.0, 7.1)])  # fmt: skip
+    pts = dense_boundary(outline)[:-1]  # nothing sampled between the feet and the corner
+    barrier = proximity_cells(pts, g, 2.0) | segment_cells(pts[:0], a[None], b[None], g)
+    m = np.full(g.shape, UNIDENTIFIED, dtype=np.int8)
+    rows, cols = slice(0, g.ny), slice(0, g.nx)
+    free = w.obstacle_cells() < 0
+    chord = np.array([[a, b, c]])
+    wide = window_fill(m, barrier, rows, cols, pocket_cells(g, chord, margin=1.0))
+    assert wide.sum() > 500 and not (wide & free).any()
+    bare = window_fill(m, barrier, rows, cols, pocket_cells(g, chord))
+    xy = np.stack(np.meshgrid(g.xc, g.yc), axis=-1)
+    near_c = (np.abs(xy) < 2.0).all(axis=-1)
+    past_c = free & near_c & (xy[..., 0] > 0) & (xy[..., 1] < 0)  # beyond both lines
+    assert (bare & free).any() == past_c.any()
+    assert past_c.any() == (bend > 0.5)  # the cell centre (0.5, -0.5) is free
+
+
+def test_a_pocket_margin_widens_the_triangle_by_that_distance_and_no_more():
+    g = world_of().grid
+    tri = np.array([[[-7.6, 5.39], [-0.68, -2.46], [-6.44, -0.77]]])  # a blob's chord
+    xy = np.stack(np.meshgrid(g.xc, g.yc), axis=-1)
+    base = pocket_cells(g, tri)
+    for margin in (0.5, 1.0, 2.0):
+        wide = pocket_cells(g, tri, margin=margin)
+        assert (wide >= base).all() and wide.sum() > base.sum()
+        d = np.min(
+            [
+                np.hypot(
+                    *(
+                        xy
+                        - p
+                        - np.clip(((xy - p) @ (q - p)) / ((q - p) @ (q - p)), 0, 1)[..., None]
+                        * (q - p)
+                    ).transpose(2, 0, 1)
+                )
+                for p, q in zip(tri[0], np.roll(tri[0], -1, axis=0), strict=True)
+            ],
+            axis=0,
+        )
+        np.testing.assert_array_equal(wide, base | (d <= margin))

@@ -68,17 +68,18 @@ def test_received_boundary_points_fill_the_hull_and_are_sent_on_once():
 def test_catch_up_sends_a_neighbour_back_from_a_silence_only_what_it_missed():
     """'catch_up': one broadcast for those in contact; a unicast on first contact and on return.
 
-    Peer 1 beacons from 0 to 3 s and from 6 s on; half A of a square arrives
-    (from peer 2) at once, half B (from peer 3) at 4 s, while 1 is silent.
-    1 gets one unicast at its first contact and one on its return, that of
-    exactly B; A and B are each broadcast once. 'delta' would send 1 its own
-    copy of A and B each while in contact, 'broadcast' never B.
+    Half A of a square arrives (from peer 2) at once and is broadcast at 1 s;
+    peer 1 beacons from 1.5 to 3 s and from 6 s on; half B (from peer 3)
+    arrives at 4 s, while 1 is silent, and is broadcast at 5 s. 1 gets one
+    unicast at its first contact, of exactly A, and one on its return, of
+    exactly B; A and B are each broadcast once. 'delta' would send 1 nothing
+    of A as a broadcast, 'broadcast' never A or B to 1.
     """
     agent, env, _, channel = lone_agent(**{"recognition.boundary_policy": "catch_up"})
     half_a, half_b = SQUARE[: len(SQUARE) // 2], SQUARE[len(SQUARE) // 2 :]
 
     def peer_1():
-        for t in [*np.arange(0.05, 3.0, 0.1), *np.arange(6.05, 8.0, 0.1)]:
+        for t in [*np.arange(1.55, 3.0, 0.1), *np.arange(6.05, 8.0, 0.1)]:
             yield env.timeout(max(ticks(t) - env.now, 0))
             beacon = encode_beacon(t, np.zeros(2), np.zeros(2))
             channel.inboxes[0].put(Message(BEACON, 1, 0, beacon, len(beacon), env.now))
@@ -99,7 +100,7 @@ def test_catch_up_sends_a_neighbour_back_from_a_silence_only_what_it_missed():
 
     sent = [(t, p, dest) for t, kind, p, dest in channel.radios[0].sent if kind == BOUNDARY]
     to_1 = sorted({t for t, _, dest in sent if dest == 1})
-    assert [round(t / ticks(1.0)) for t in to_1] == [1, 7]
+    assert [round(t / ticks(1.0)) for t in to_1] == [2, 7]
     first, back = ([p for t, p, d in sent if d == 1 and t == when] for when in to_1)
     assert set(carried(first)) == lattice(half_a)
     assert set(carried(back)) == lattice(half_b) - lattice(half_a)  # the corner came with A

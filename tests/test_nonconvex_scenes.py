@@ -155,6 +155,26 @@ def test_non_convex_obstacles_are_never_filled_wrongly(family, seed, loss):
     assert s["fill_false_cells"] == 0
 
 
+@pytest.mark.parametrize("margin", [1.0, 0.0])
+def test_a_blob_corner_chord_fills_no_free_cell_past_its_lines_corner(margin):
+    """Mixed seed 164 (found on seeds nobody tuned on): agent 0's chord of the blob.
+
+    At 64 s the chord's pocket is known and the loop closes; the blob's sides
+    bend away from the free space beyond the lines' corner, and with no
+    ``recognition.pocket_margin`` four free cells there, just outside the
+    triangle, are filled.
+    """
+    cfg = scenes.config("mixed", 164).replace(
+        {"recognition.boundary_policy": "catch_up", "recognition.pocket_margin": margin}
+    )
+    sim = ds.Simulation(cfg, seed=164)
+    sim.run_until(66.0)
+    assert any(e.kind == "enclosure_fill" and e.obstacle == 0 for e in sim.agents[0].events)
+    free = sim.world.obstacle_cells() < 0
+    false = sum(int((a.filled & free).sum()) for a in sim.agents)
+    assert (false == 0) == (margin > 0)
+
+
 def test_the_enclosure_fill_identifies_an_L_and_off_leaves_it_unidentified():
     """Pooled boundary points and concave-corner chords close the L's loop: the team fills it."""
     cfg = scenes.config("L", 1).replace({"sim.t_max": 200.0})

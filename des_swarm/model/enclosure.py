@@ -346,7 +346,7 @@ def pocket_known(m: np.ndarray, grid: Grid, chord: tuple[np.ndarray, ...]) -> bo
     return not bool((m[pocket] == UNIDENTIFIED).any())
 
 
-def pocket_cells(grid: Grid, chords: np.ndarray) -> np.ndarray:
+def pocket_cells(grid: Grid, chords: np.ndarray, margin: float = 0.0) -> np.ndarray:
     """Cells whose centre lies in the pocket (triangle a, b, corner) of any of ``chords``.
 
     Joining a concave-corner chord a-b (:func:`corner_chord`) cuts off the
@@ -355,16 +355,23 @@ def pocket_cells(grid: Grid, chords: np.ndarray) -> np.ndarray:
     received those sensed cells (a lost map message), so its fill leaves them
     out.
 
+    The corner is where the two sides' lines meet; a side that bends away
+    from the free space beyond the last foot (a blob's, or a polygon's next
+    edge) leaves free cells just outside the triangle. ``margin`` (m) widens
+    the pocket to every centre within that distance of the triangle
+    (``recognition.pocket_margin``; docs/design.md).
+
     Args:
         grid: The map's grid.
         chords: (n, 3, 2): each chord's ends a, b and its corner.
+        margin: How far beyond the triangle a centre still counts (m).
 
     Returns:
         Bool mask (grid shape).
     """
     out = np.zeros(grid.shape, dtype=bool)
     for tri in np.asarray(chords, dtype=float).reshape(-1, 3, 2):
-        lo, hi = tri.min(axis=0), tri.max(axis=0)
+        lo, hi = tri.min(axis=0) - margin, tri.max(axis=0) + margin
         c0 = max(int(np.floor((lo[0] - grid.x0) / grid.cell)), 0)
         c1 = min(int(np.ceil((hi[0] - grid.x0) / grid.cell)) + 1, grid.nx)
         r0 = max(int(np.floor((lo[1] - grid.y0) / grid.cell)), 0)
@@ -379,6 +386,11 @@ def pocket_cells(grid: Grid, chords: np.ndarray) -> np.ndarray:
         for k in range(3):
             p, q = tri[k], tri[(k + 1) % 3]
             inside &= sign * ((q[0] - p[0]) * (y - p[1]) - (q[1] - p[1]) * (x - p[0])) >= -1e-9
+            if margin > 0:
+                d = q - p
+                t = np.clip(((x - p[0]) * d[0] + (y - p[1]) * d[1]) / max(d @ d, 1e-12), 0, 1)
+                near = np.hypot(x - p[0] - t * d[0], y - p[1] - t * d[1]) <= margin
+                out[r0:r1, c0:c1] |= near
         out[r0:r1, c0:c1] |= inside
     return out
 
@@ -424,11 +436,13 @@ class ChordStore:
         """All chords of obstacle ``k``, shape (n, 3, 2)."""
         return np.array(self._chords.get(k, []), dtype=float).reshape(-1, 3, 2)
 
-    def take_since(self, cursor: dict[int, int]) -> dict[int, np.ndarray]:
-        """The outbox's chords past ``cursor``, by obstacle; the cursor moves to the end."""
+    def take_since(
+        self, cursor: dict[int, int], until: dict[int, int] | None = None
+    ) -> dict[int, np.ndarray]:
+        """The outbox's chords past ``cursor`` (up to ``until``), by obstacle; the cursor moves."""
         return {
             k: np.array(v, dtype=float).reshape(-1, 3, 2)
-            for k, v in self.outbox.since(cursor).items()
+            for k, v in self.outbox.since(cursor, until).items()
         }
 
     def take_fresh(self) -> dict[int, np.ndarray]:

@@ -680,14 +680,18 @@ class Outbox:
         """How many items of obstacle ``k`` there are."""
         return len(self.items.get(k, ()))
 
-    def since(self, cursor: dict[int, int]) -> dict[int, list]:
-        """The items past ``cursor``, by obstacle; then move the cursor to the end."""
+    def since(self, cursor: dict[int, int], until: dict[int, int] | None = None) -> dict[int, list]:
+        """The items past ``cursor`` (up to ``until``, another cursor), by obstacle.
+
+        The cursor moves to the end (or to ``until``).
+        """
         out = {}
         for k, v in self.items.items():
             n = cursor.get(k, 0)
-            if n < len(v):
-                out[k] = v[n:]
-                cursor[k] = len(v)
+            end = len(v) if until is None else until.get(k, 0)
+            if n < end:
+                out[k] = v[n:end]
+                cursor[k] = end
         return out
 
 
@@ -745,9 +749,11 @@ class BoundaryStore:
         self._arrays[k] = (version, pts)
         return pts
 
-    def take_since(self, cursor: dict[int, int]) -> dict[int, np.ndarray]:
-        """The outbox's points past ``cursor``, by obstacle; the cursor moves to the end."""
-        return {k: np.array(v, dtype=float) for k, v in self.outbox.since(cursor).items()}
+    def take_since(
+        self, cursor: dict[int, int], until: dict[int, int] | None = None
+    ) -> dict[int, np.ndarray]:
+        """The outbox's points past ``cursor`` (up to ``until``), by obstacle; the cursor moves."""
+        return {k: np.array(v, dtype=float) for k, v in self.outbox.since(cursor, until).items()}
 
     def take_fresh(self) -> dict[int, np.ndarray]:
         """The points put in the outbox since the last call, by obstacle (the broadcast)."""

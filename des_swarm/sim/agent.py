@@ -606,7 +606,7 @@ class Agent:
             r, c = grid.cell_of(np.concatenate([pts, chords.reshape(-1, 2)]))
             rows = slice(max(int(r.min()) - 2, 0), min(int(r.max()) + 3, grid.ny))
             cols = slice(max(int(c.min()) - 2, 0), min(int(c.max()) + 3, grid.nx))
-            pockets = pocket_cells(grid, chords)
+            pockets = pocket_cells(grid, chords, rc.pocket_margin)
             cells = self._mark(window_fill(self.map.m, barrier, rows, cols, pockets))
             mouths = self.mouths.chords(k)
             if len(mouths):
@@ -1171,8 +1171,9 @@ class Agent:
         that falls silent is taken to hold the broadcasts sent up to when it
         was last heard (its cursors are kept from then); when it is heard
         again, or heard for the first time, it gets one unicast of every item
-        past those cursors, with the not-convex bit of every obstacle shown
-        not convex. A lost copy is not resent, as with ``'broadcast'``.
+        past those cursors that was already broadcast (the broadcast that
+        follows brings the rest), with the not-convex bit of every obstacle
+        shown not convex. A lost copy is not resent, as with ``'broadcast'``.
         """
         now = self.env.now
         for j in sorted(self._heard):
@@ -1180,7 +1181,9 @@ class Agent:
             if now - heard <= timeout:
                 if j not in self._in_step:
                     lag = self._lagging.pop(j, None) or ({}, {}, {})  # new: everything
-                    self._send_boundary(tuple(dict(c) for c in lag), set(self._concave), j)
+                    lag = tuple(dict(c) for c in lag)  # the snapshots stay as they are
+                    # Up to what was broadcast already: the broadcast next brings the rest.
+                    self._send_boundary(lag, set(self._concave), j, self._broadcast)
                     self._in_step.add(j)
             elif j in self._in_step:
                 self._in_step.discard(j)
@@ -1200,9 +1203,15 @@ class Agent:
         return cursors
 
     def _send_boundary(
-        self, cursors: tuple[dict, dict, dict], news: set[int], dest: int | None
+        self,
+        cursors: tuple[dict, dict, dict],
+        news: set[int],
+        dest: int | None,
+        until: tuple[dict, dict, dict] = (None, None, None),
     ) -> None:
         """Send the items past ``cursors`` (points, chords, mouths; moved on) to dest (None: all).
+
+        Up to the cursors ``until`` (default: to the end of the outboxes).
 
         Points go in as few payloads as fit (:func:`encode_boundary`), with the
         not-convex bit of their obstacle; an obstacle of ``news`` (newly shown
@@ -1210,7 +1219,7 @@ class Agent:
         payload. A chord or a mouth is one message of three points, never split.
         """
         points, chords, mouths = cursors
-        fresh = self.boundary.take_since(points)
+        fresh = self.boundary.take_since(points, until[0])
         for k in news - set(fresh):  # news with no point to carry it
             fresh[k] = np.zeros((0, 2))
         news.clear()
@@ -1220,11 +1229,11 @@ class Agent:
                 self.radio.send(BOUNDARY, payload, dest=dest)
         if not self._share_chords:
             return
-        for offset, store, cursor in (
-            (CHORD_ID, self.chords, chords),
-            (MOUTH_ID, self.mouths, mouths),
+        for offset, store, cursor, end in (
+            (CHORD_ID, self.chords, chords, until[1]),
+            (MOUTH_ID, self.mouths, mouths, until[2]),
         ):
-            for k, tris in sorted(store.take_since(cursor).items()):
+            for k, tris in sorted(store.take_since(cursor, end).items()):
                 for tri in tris:
                     for payload in encode_boundary(k + offset, tri, self.radio.max_payload):
                         self.radio.send(BOUNDARY, payload, dest=dest)
