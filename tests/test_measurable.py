@@ -112,3 +112,25 @@ def test_a_run_reports_the_unclosable_inside_and_the_closable_coverage():
     team = r.maps["team"]
     assert s["closable_coverage"] == pytest.approx(float((team[~expected] != 0).mean()))
     assert s["closable_coverage"] > s["determinable_coverage"]
+
+
+@pytest.mark.parametrize("family", ["L", "blob", "mixed", "star"])
+def test_measurable_points_obstacle_by_obstacle_are_the_contacts_points(family):
+    """The per-obstacle broad phase (World.closest_on) gives contacts()'s points, bit for bit."""
+    import importlib.util
+    from pathlib import Path
+
+    from des_swarm.model.world import WALL
+
+    path = Path(__file__).parents[1] / "experiments" / "nonconvex_scenes.py"
+    spec = importlib.util.spec_from_file_location("nonconvex_scenes", path)
+    scenes = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(scenes)
+    w = World(scenes.config(family, 5, 200.0, nonconvex=3, convex=3).world)
+    positions = np.random.default_rng(1).uniform(-100, 100, size=(4000, 2))
+    got = ms.measurable_points(w, positions, R_S)
+    c = w.contacts(positions, cutoff=R_S)
+    for j, k in enumerate(w.ident):
+        if k != WALL:
+            np.testing.assert_array_equal(got[int(k)], c.point[c.distance[:, j] < R_S, j])
+    assert sum(len(v) for v in got.values()) > 100

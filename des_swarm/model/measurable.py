@@ -41,7 +41,7 @@ from scipy import ndimage
 from .enclosure import proximity_cells, segment_cells, window_fill
 from .polygons import signed_area
 from .reachability import CHUNK, reachable_in, unsensable_from
-from .world import WALL, World
+from .world import World
 
 
 def reachable_positions(
@@ -70,18 +70,23 @@ def reachable_positions(
     q = q.reshape(-1, 2)
     if len(q) == 0:
         return q
-    cl = np.concatenate([world.clearance(c) for c in np.array_split(q, max(1, len(q) // CHUNK))])
+    chunks = np.array_split(q, max(1, len(q) // CHUNK))
+    cl = np.concatenate([world.clearance(c, cutoff=d_o) for c in chunks])
     return q[cl >= d_o]
 
 
-def measurable_points(world: World, positions: np.ndarray, r_s: float) -> dict[int, np.ndarray]:
-    """Closest point of each obstacle from each position, where within ``r_s`` (eq. 8)."""
-    out: dict[int, list[np.ndarray]] = {k: [] for k in range(world.n_obstacles)}
+def measurable_points(
+    world: World, positions: np.ndarray, r_s: float, ks: list[int] | None = None
+) -> dict[int, np.ndarray]:
+    """Closest point of each obstacle (of ``ks``; all) from each position, where within ``r_s``.
+
+    Eq. (8)'s sensed point, obstacle by obstacle (:meth:`World.closest_on`).
+    """
+    ks = range(world.n_obstacles) if ks is None else ks
+    out: dict[int, list[np.ndarray]] = {int(k): [] for k in ks}
     for chunk in np.array_split(positions, max(1, len(positions) // 2048)):
-        c = world.contacts(chunk, cutoff=r_s)
-        for j, k in enumerate(world.ident):
-            if k != WALL:
-                out[int(k)].append(c.point[c.distance[:, j] < r_s, j])
+        for k in out:
+            out[k].append(world.closest_on(k, chunk, r_s)[1])
     return {k: np.concatenate(v) if v else np.zeros((0, 2)) for k, v in out.items()}
 
 
@@ -195,7 +200,7 @@ def unclosable_inside(
     # Positions that can measure these obstacles: within r_s (and a cell) of their cells.
     near = ndimage.distance_transform_edt(~np.isin(owner, ks), sampling=g.cell) <= r_s + g.cell
     positions = reachable_positions(world, d_o, starts, lattice, near, reach)
-    measured = measurable_points(world, positions, r_s)
+    measured = measurable_points(world, positions, r_s, ks)
     for k in ks:
         closed, _ = measurable_closure(world, k, positions, measured[k], max_gap, r_s)
         out |= (owner == k) & deep & ~closed

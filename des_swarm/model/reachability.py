@@ -164,7 +164,7 @@ def unsensable_in(
 
     Arguments as :func:`unreachable_free_in`.
     """
-    clearance, cells = _exact(world, starts)
+    clearance, cells = _exact(world, starts, d_o)
     return unsensable_cells(world.truth, world.grid.cell, d_o, r_s, clearance, cells)
 
 
@@ -173,16 +173,22 @@ def reachable_in(world: World, d_o: float, starts: np.ndarray | None = None) -> 
 
     Arguments as :func:`unreachable_free_in`, without r_s.
     """
-    clearance, cells = _exact(world, starts)
+    clearance, cells = _exact(world, starts, d_o)
     return reachable_cells(world.truth, world.grid.cell, d_o, clearance, cells)
 
 
-def _exact(world: World, starts: np.ndarray | None) -> tuple[np.ndarray, np.ndarray | None]:
-    """The exact clearance of every cell centre (grid shape), and the start cells (k, 2)."""
+def _exact(
+    world: World, starts: np.ndarray | None, d_o: float
+) -> tuple[np.ndarray, np.ndarray | None]:
+    """The clearance of every cell centre (grid shape), exact below d_o; the start cells (k, 2).
+
+    Every use compares it with d_o, so a lower bound of d_o or more stands for
+    the far cells (``World.clearance``'s ``cutoff``).
+    """
     g = world.grid
     centres = g.centres()
     chunks = np.array_split(centres, max(1, len(centres) // CHUNK))  # bounded memory
-    clearance = np.concatenate([world.clearance(c) for c in chunks]).reshape(g.shape)
+    clearance = np.concatenate([world.clearance(c, cutoff=d_o) for c in chunks]).reshape(g.shape)
     cells = None
     if starts is not None:
         rows, cols = g.cell_of(np.asarray(starts, dtype=float))

@@ -285,17 +285,65 @@ class World:
             dist[:, w + 3] = y1 - p[:, 1]
         return Contact(point, normal, dist, mu, self.ident)
 
-    def clearance(self, p: np.ndarray) -> np.ndarray:
-        """Signed distance of each position (shape (n, 2)) to the nearest obstacle (not walls)."""
+    def clearance(self, p: np.ndarray, cutoff: float = np.inf) -> np.ndarray:
+        """Signed distance of each position (shape (n, 2)) to the nearest obstacle (not walls).
+
+        Exact where it is below ``cutoff``; where it is ``cutoff`` or more, a lower
+        bound that is itself at least ``cutoff`` may stand instead: each polygon
+        is measured exactly only from the positions its bounding circle comes
+        within ``cutoff`` of (a test against a clearance of ``cutoff`` needs no
+        more; a 1 km scene of 100 obstacles has most cells far from each).
+        """
         best = np.full(len(p), np.inf)
         if len(self.circle_radii):
             d = np.linalg.norm(p[:, None, :] - self.circle_centres[None], axis=2)
             best = np.minimum(best, (d - self.circle_radii).min(axis=1))
-        if self.polygons:
-            best = np.minimum(
+        if not self.polygons:
+            return best
+        if not np.isfinite(cutoff):
+            return np.minimum(
                 best, _closest_on_polygons(p, *self._edges, self._turns)[2].min(axis=1)
             )
-        return best
+        a, d = self._edges
+        start, end = self._turns
+        bound = np.linalg.norm(p[:, None, :] - self._bound_c[None], axis=2) - self._bound_r
+        for k in range(len(self.polygons)):
+            rows = np.flatnonzero(bound[:, k] < cutoff)
+            if len(rows):
+                s = slice(k, k + 1)
+                turns = (start[s], end[s])
+                bound[rows, k] = _closest_on_polygons(p[rows], a[s], d[s], turns)[2][:, 0]
+        return np.minimum(best, bound.min(axis=1))
+
+    def closest_on(
+        self, k: int, p: np.ndarray, cutoff: float = np.inf
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Closest point of obstacle ``k`` (into ``cfg.obstacles``) to the positions within cutoff.
+
+        One obstacle's column of :meth:`contacts`, for the positions (n, 2)
+        whose signed distance to it is below ``cutoff``, measured exactly only
+        where its bounding circle comes that close.
+
+        Returns:
+            The indices of those positions (m,) and their closest points (m, 2).
+        """
+        rows = np.arange(len(p))
+        hit = np.flatnonzero(self._circle_ids == k)
+        if len(hit):
+            c, r = self.circle_centres[hit[0]], self.circle_radii[hit[0]]
+            rel = p - c
+            nd = np.sqrt((rel * rel).sum(axis=1))  # as contacts() computes them
+            keep = nd - r < cutoff
+            return rows[keep], c + rel[keep] / nd[keep, None] * r
+        j = int(np.flatnonzero(self._poly_ids == k)[0])
+        bound = np.hypot(*(p - self._bound_c[j]).T) - self._bound_r[j]
+        rows = rows[bound < cutoff]
+        s = slice(j, j + 1)
+        q, _, d = _closest_on_polygons(
+            p[rows], self._edges[0][s], self._edges[1][s], (self._turns[0][s], self._turns[1][s])
+        )
+        keep = d[:, 0] < cutoff
+        return rows[keep], q[keep, 0]
 
     # -- line of sight ------------------------------------------------------------------
     def segments_blocked(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
