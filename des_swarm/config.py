@@ -521,10 +521,18 @@ class RecognitionConfig(_Section):
     pocket_margin: float = _f(
         1.0,
         "enclosure_fill: cells within this distance (m) of a corner chord's pocket (the "
-        "triangle of the chord and the two sides' lines' corner) are not filled either: a "
-        "side may bend away from the free space beyond its last foot; 0 = the triangle",
+        "triangle of the chord and the two sides' lines' corner) are not filled either, "
+        "unless both sides are measured straight (straight_side): a side may bend away "
+        "from the free space beyond its last foot; 0 = the triangle",
         lambda x: x >= 0,
         "a distance >= 0 m",
+    )
+    straight_side: float = _f(
+        3.0,
+        "pocket_margin: a side counts as straight when the pooled points this far (m) "
+        "behind its foot lie within 0.05 m of its line",
+        lambda x: x > 0,
+        "a length > 0 m",
     )
     chord_one_foot: bool = _f(
         True,

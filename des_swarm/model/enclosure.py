@@ -346,6 +346,39 @@ def pocket_known(m: np.ndarray, grid: Grid, chord: tuple[np.ndarray, ...]) -> bo
     return not bool((m[pocket] == UNIDENTIFIED).any())
 
 
+STRAIGHT_TOL = 0.05
+"""How far (m) a pooled point may lie off a side's line and the side still count as straight."""
+
+
+def straight_sides(chord: np.ndarray, points: np.ndarray, length: float) -> bool:
+    """Whether both sides of a corner chord are measured straight up to their feet.
+
+    ``chord`` is (a, b, C) (:func:`corner_chord`); ``points`` the obstacle's
+    pooled boundary points. A side is straight when the points within
+    ``length`` of its foot, on the far side from C, reach at least half that
+    far and all lie within :data:`STRAIGHT_TOL` of the line from the foot to
+    C. Then the side is taken to run straight on to C, as the chord's corner
+    assumes; a side already bending behind its foot may bend again before C
+    (``recognition.pocket_margin``).
+    """
+    a, b, c = np.asarray(chord, dtype=float).reshape(3, 2)
+    for foot in (a, b):
+        u = foot - c
+        n = float(np.hypot(*u))
+        if n <= 1e-9:
+            return False
+        u = u / n
+        rel = points - foot
+        along = rel @ u
+        near = (np.hypot(rel[:, 0], rel[:, 1]) <= length) & (along >= -STRAIGHT_TOL)
+        if not near.any() or float(along[near].max()) < 0.5 * length:
+            return False
+        off = np.abs(rel[near, 0] * u[1] - rel[near, 1] * u[0])
+        if float(off.max()) > STRAIGHT_TOL:
+            return False
+    return True
+
+
 def pocket_cells(grid: Grid, chords: np.ndarray, margin: float = 0.0) -> np.ndarray:
     """Cells whose centre lies in the pocket (triangle a, b, corner) of any of ``chords``.
 
@@ -359,7 +392,8 @@ def pocket_cells(grid: Grid, chords: np.ndarray, margin: float = 0.0) -> np.ndar
     from the free space beyond the last foot (a blob's, or a polygon's next
     edge) leaves free cells just outside the triangle. ``margin`` (m) widens
     the pocket to every centre within that distance of the triangle
-    (``recognition.pocket_margin``; docs/design.md).
+    (``recognition.pocket_margin``, for the chords whose sides are not
+    :func:`straight_sides`; docs/design.md).
 
     Args:
         grid: The map's grid.

@@ -72,6 +72,7 @@ from ..model.enclosure import (
     proximity_cells,
     segment_cells,
     sensed_from,
+    straight_sides,
     window_fill,
 )
 from ..model.infomap import IDENTIFIED, OCCUPIED, UNIDENTIFIED, InformationMap, PeerView
@@ -249,6 +250,8 @@ class Agent:
         # unidentified cells with the corner's view (recognition.corner_views).
         self._pending: dict[int, list[np.ndarray]] = {}
         self._corner_views: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+        # The same for the unidentified cells of a widened pocket (recognition.pocket_margin).
+        self._margin_views: dict[int, tuple[np.ndarray, np.ndarray]] = {}
         self._pending_keys: dict[int, set[tuple[int, int, int, int]]] = {}
         self._view_cached: tuple[tuple[int, int], np.ndarray | None] = ((-1, -1), None)
         self._behind_version = 0
@@ -606,7 +609,7 @@ class Agent:
             r, c = grid.cell_of(np.concatenate([pts, chords.reshape(-1, 2)]))
             rows = slice(max(int(r.min()) - 2, 0), min(int(r.max()) + 3, grid.ny))
             cols = slice(max(int(c.min()) - 2, 0), min(int(c.max()) + 3, grid.nx))
-            pockets = pocket_cells(grid, chords, rc.pocket_margin)
+            pockets = self._pockets(k, chords, pts)
             cells = self._mark(window_fill(self.map.m, barrier, rows, cols, pockets))
             mouths = self.mouths.chords(k)
             if len(mouths):
@@ -624,6 +627,42 @@ class Agent:
             if cells and k not in self._enclosure_logged:
                 self._enclosure_logged.add(k)
                 self._event("enclosure_fill", k, f"{cells} cells")
+
+    def _pockets(self, k: int, chords: np.ndarray, pts: np.ndarray) -> np.ndarray:
+        """The cells no fill takes for obstacle k's chords: each pocket, widened where unproven.
+
+        A chord whose two sides the pooled points ``pts`` show straight behind
+        their feet (:func:`straight_sides`, over ``recognition.straight_side``)
+        keeps its triangle; the others are widened by ``recognition.pocket_margin``.
+        The unidentified cells of a widening are sensed from the corner's view
+        (:func:`corner_view`), as a waiting chord's pocket cells are, where
+        within r_s of it (``_margin_views``, read by :meth:`_view_for`).
+        """
+        rc = self.cfg.recognition
+        grid = self.world.grid
+        if rc.pocket_margin <= 0 or not len(chords):
+            return pocket_cells(grid, chords)
+        straight = np.array([straight_sides(tri, pts, rc.straight_side) for tri in chords])
+        out = pocket_cells(grid, chords[straight])
+        cells, views = [], []
+        for tri in chords[~straight]:
+            bare = pocket_cells(grid, tri[None])
+            wide = pocket_cells(grid, tri[None], rc.pocket_margin)
+            out |= wide
+            view = corner_view(tri, self.cfg.control.d_o)
+            band = np.flatnonzero(wide & ~bare & (self.map.m == UNIDENTIFIED))
+            if view is None or not len(band):
+                continue
+            centres = grid.centres_of(band)
+            band = band[np.hypot(*(centres - view).T) <= self.cfg.sensing.r_s]
+            cells.append(band)
+            views.append(np.repeat(view[None, :], len(band), axis=0))
+        if cells:
+            self._margin_views[k] = (np.concatenate(cells), np.concatenate(views))
+        else:
+            self._margin_views.pop(k, None)
+        self._behind_version += 1
+        return out
 
     def _fill(self, k: int, shared: bool = False) -> int:
         """Mark the inside of recognised obstacle ``k`` occupied; returns the cells newly marked."""
@@ -917,7 +956,8 @@ class Agent:
         the nearest sensed boundary point: :func:`sensed_from`) are not settled:
         an agent senses them from that point only, closer to the obstacle than
         circumnavigation's d_tan. The unidentified cells of a waiting corner
-        chord's pocket are sensed from the corner's view (:meth:`_settle_pending`).
+        chord's pocket (:meth:`_settle_pending`) and of a widened pocket
+        (:meth:`_pockets`) are sensed from the corner's view.
         Cached per target and per update of the cells.
         """
         key = (self._target_count, self._behind_version)
@@ -925,7 +965,11 @@ class Agent:
             r, c = self.world.grid.cell_index(float(q[0]), float(q[1]))
             i = r * self.world.grid.nx + c
             view = None
-            for idx, views in [*self._behind.values(), *self._corner_views.values()]:
+            for idx, views in [
+                *self._behind.values(),
+                *self._corner_views.values(),
+                *self._margin_views.values(),
+            ]:
                 at = np.flatnonzero(idx == i)
                 if len(at):
                     view = views[at[0]]
@@ -1020,7 +1064,8 @@ class Agent:
         yield at_phase(env, CONTROL)
         while True:
             target = self._target if self._target is not None else self.p
-            view = self._view_for(target) if self._behind or self._corner_views else None
+            views = self._behind or self._corner_views or self._margin_views
+            view = self._view_for(target) if views else None
             if view is not None:
                 target = view  # behind a narrow mouth or in a pocket: sensed from its view
                 if not self._line_occupied(self.p, view):
