@@ -31,6 +31,7 @@ from des_swarm.model.enclosure import (
     proximity_cells,
     segment_cells,
     sensed_from,
+    straight_sides,
     trace_cells,
     window_fill,
 )
@@ -636,3 +637,20 @@ def test_a_pocket_margin_widens_the_triangle_by_that_distance_and_no_more():
             axis=0,
         )
         np.testing.assert_array_equal(wide, base | (d <= margin))
+
+
+def test_straight_sides_holds_for_an_L_corner_and_fails_for_a_bend_or_too_few_points():
+    """What keeps a chord's bare triangle: both sides measured straight behind their feet."""
+    a, b, c = np.array([-7.1, 0.0]), np.array([0.0, 7.1]), np.array([0.0, 0.0])
+    chord = np.array([a, b, c])
+    side_a = np.column_stack([np.arange(-15.0, -7.0, 0.25), np.zeros(32)])  # y = 0 behind a
+    side_b = np.column_stack([np.zeros(32), np.arange(7.1, 15.0, 0.25)])  # x = 0 behind b
+    assert straight_sides(chord, np.concatenate([side_a, side_b]), 3.0)
+    # behind a the side bends by 10 degrees 1 m before the foot: not straight
+    bent = side_a.copy()
+    far = bent[:, 0] < -8.1
+    bent[far, 1] = (bent[far, 0] + 8.1) * np.tan(np.radians(10.0))
+    assert not straight_sides(chord, np.concatenate([bent, side_b]), 3.0)
+    # a side seen for one foot only (an arm's tip at the foot): no evidence, not straight
+    assert not straight_sides(chord, np.concatenate([side_a, b[None]]), 3.0)
+    assert not straight_sides(np.array([a, b, a]), np.concatenate([side_a, side_b]), 3.0)

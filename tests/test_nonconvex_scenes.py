@@ -175,6 +175,20 @@ def test_a_blob_corner_chord_fills_no_free_cell_past_its_lines_corner(margin):
     assert (false == 0) == (margin > 0)
 
 
+def test_the_cells_a_widened_pocket_leaves_are_sensed_from_the_corner_view():
+    """Plus seed 161: a corner chord's sides are not measured straight (one foot each).
+
+    The widened pocket keeps the fill off three inside cells at the corner;
+    tracked to the corner's view they are sensed, and the run completes. Without
+    the views they were left at 400 s.
+    """
+    cfg = scenes.config("plus", 161).replace(
+        {"recognition.boundary_policy": "catch_up", "sim.t_max": 400.0}
+    )
+    s = ds.run(cfg, seed=161).summary
+    assert s["fill_false_cells"] == 0 and s["determinable_coverage"] == 1.0
+
+
 def test_the_enclosure_fill_identifies_an_L_and_off_leaves_it_unidentified():
     """Pooled boundary points and concave-corner chords close the L's loop: the team fills it."""
     cfg = scenes.config("L", 1).replace({"sim.t_max": 200.0})
