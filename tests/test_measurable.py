@@ -115,18 +115,11 @@ def test_a_run_reports_the_unclosable_inside_and_the_closable_coverage():
 
 
 @pytest.mark.parametrize("family", ["L", "blob", "mixed", "star"])
-def test_measurable_points_obstacle_by_obstacle_are_the_contacts_points(family):
+def test_measurable_points_obstacle_by_obstacle_are_the_contacts_points(family, nonconvex_scenes):
     """The per-obstacle broad phase (World.closest_on) gives contacts()'s points, bit for bit."""
-    import importlib.util
-    from pathlib import Path
-
     from des_swarm.model.world import WALL
 
-    path = Path(__file__).parents[1] / "experiments" / "nonconvex_scenes.py"
-    spec = importlib.util.spec_from_file_location("nonconvex_scenes", path)
-    scenes = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(scenes)
-    w = World(scenes.config(family, 5, 200.0, nonconvex=3, convex=3).world)
+    w = World(nonconvex_scenes.config(family, 5, 200.0, nonconvex=3, convex=3).world)
     positions = np.random.default_rng(1).uniform(-100, 100, size=(4000, 2))
     got = ms.measurable_points(w, positions, R_S)
     c = w.contacts(positions, cutoff=R_S)

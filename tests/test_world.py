@@ -381,16 +381,11 @@ def test_clearance_is_signed_distance_to_nearest_obstacle(small, agents_and_cont
 
 @pytest.mark.parametrize("family", ["L", "U", "blob", "mixed"])
 @pytest.mark.parametrize("cutoff", [0.5, 6.0, 20.0])
-def test_clearance_with_a_cutoff_is_exact_below_it_and_at_least_it_above(family, cutoff):
+def test_clearance_with_a_cutoff_is_exact_below_it_and_at_least_it_above(
+    family, cutoff, nonconvex_scenes
+):
     """The broad phase of ``cutoff`` changes no answer to "is the clearance below cutoff?"."""
-    import importlib.util
-    from pathlib import Path
-
-    path = Path(__file__).parents[1] / "experiments" / "nonconvex_scenes.py"
-    spec = importlib.util.spec_from_file_location("nonconvex_scenes", path)
-    scenes = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(scenes)
-    w = World(scenes.config(family, 3, 200.0, nonconvex=3, convex=3).world)
+    w = World(nonconvex_scenes.config(family, 3, 200.0, nonconvex=3, convex=3).world)
     p = np.random.default_rng(3).uniform(-100, 100, size=(3000, 2))
     exact, cut = w.clearance(p), w.clearance(p, cutoff=cutoff)
     below = exact < cutoff
