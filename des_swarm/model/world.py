@@ -304,16 +304,29 @@ class World:
             return np.minimum(
                 best, _closest_on_polygons(p, *self._edges, self._turns)[2].min(axis=1)
             )
-        a, d = self._edges
-        start, end = self._turns
         bound = np.linalg.norm(p[:, None, :] - self._bound_c[None], axis=2) - self._bound_r
-        for k in range(len(self.polygons)):
-            rows = np.flatnonzero(bound[:, k] < cutoff)
-            if len(rows):
-                s = slice(k, k + 1)
-                turns = (start[s], end[s])
-                bound[rows, k] = _closest_on_polygons(p[rows], a[s], d[s], turns)[2][:, 0]
+        for j in range(len(self.polygons)):
+            rows, _, dist = self._near_polygon(j, p, cutoff, bound[:, j])
+            bound[rows, j] = dist
         return np.minimum(best, bound.min(axis=1))
+
+    def _near_polygon(
+        self, j: int, p: np.ndarray, cutoff: float, bound: np.ndarray | None = None
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Polygon j (into :attr:`polygons`) measured exactly from the positions near it.
+
+        Near: its bounding circle within ``cutoff`` (``bound``, those distances,
+        if already computed). Returns those rows, their closest points (m, 2)
+        and signed distances (m,).
+        """
+        if bound is None:
+            bound = np.hypot(*(p - self._bound_c[j]).T) - self._bound_r[j]
+        rows = np.flatnonzero(bound < cutoff)
+        s = slice(j, j + 1)
+        q, _, d = _closest_on_polygons(
+            p[rows], self._edges[0][s], self._edges[1][s], (self._turns[0][s], self._turns[1][s])
+        )
+        return rows, q[:, 0], d[:, 0]
 
     def closest_on(
         self, k: int, p: np.ndarray, cutoff: float = np.inf
@@ -335,15 +348,9 @@ class World:
             nd = np.sqrt((rel * rel).sum(axis=1))  # as contacts() computes them
             keep = nd - r < cutoff
             return rows[keep], c + rel[keep] / nd[keep, None] * r
-        j = int(np.flatnonzero(self._poly_ids == k)[0])
-        bound = np.hypot(*(p - self._bound_c[j]).T) - self._bound_r[j]
-        rows = rows[bound < cutoff]
-        s = slice(j, j + 1)
-        q, _, d = _closest_on_polygons(
-            p[rows], self._edges[0][s], self._edges[1][s], (self._turns[0][s], self._turns[1][s])
-        )
-        keep = d[:, 0] < cutoff
-        return rows[keep], q[keep, 0]
+        rows, q, d = self._near_polygon(int(np.flatnonzero(self._poly_ids == k)[0]), p, cutoff)
+        keep = d < cutoff
+        return rows[keep], q[keep]
 
     # -- line of sight ------------------------------------------------------------------
     def segments_blocked(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:

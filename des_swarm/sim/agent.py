@@ -646,22 +646,22 @@ class Agent:
         out = pocket_cells(grid, chords[straight])
         cells, views = [], []
         for tri in chords[~straight]:
-            bare = pocket_cells(grid, tri[None])
             wide = pocket_cells(grid, tri[None], rc.pocket_margin)
             out |= wide
             view = corner_view(tri, self.cfg.control.d_o)
-            band = np.flatnonzero(wide & ~bare & (self.map.m == UNIDENTIFIED))
-            if view is None or not len(band):
+            if view is None:
                 continue
-            centres = grid.centres_of(band)
-            band = band[np.hypot(*(centres - view).T) <= self.cfg.sensing.r_s]
-            cells.append(band)
-            views.append(np.repeat(view[None, :], len(band), axis=0))
-        if cells:
-            self._margin_views[k] = (np.concatenate(cells), np.concatenate(views))
-        else:
-            self._margin_views.pop(k, None)
-        self._behind_version += 1
+            band = np.flatnonzero(wide)  # the widening's cells still unknown here
+            band = band[~pocket_cells(grid, tri[None]).flat[band]]
+            band = band[self.map.m.flat[band] == UNIDENTIFIED]
+            band = band[np.hypot(*(grid.centres_of(band) - view).T) <= self.cfg.sensing.r_s]
+            if len(band):
+                cells.append(band)
+                views.append(np.repeat(view[None, :], len(band), axis=0))
+        if cells or self._margin_views.pop(k, None) is not None:
+            if cells:
+                self._margin_views[k] = (np.concatenate(cells), np.concatenate(views))
+            self._behind_version += 1  # the views changed: _view_for looks again
         return out
 
     def _fill(self, k: int, shared: bool = False) -> int:
